@@ -1,0 +1,112 @@
+//! Subcommands, one file each.
+
+mod characteristics;
+mod check;
+mod run;
+
+use clap::{Parser, Subcommand};
+use hydrogas::engine::Precision;
+use hydrogas::error::Result;
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "hydrogas",
+    version,
+    about = "Design-space explorer for semi-active hydro-gas suspensions"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Which engine runs the study.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// The rayon CPU engine.
+    Cpu,
+    /// A GPU engine (wgpu); fails when none is available.
+    Gpu,
+    /// A hardware GPU if there is one, otherwise the CPU engine.
+    Auto,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run a study and write one row per run to an Arrow IPC file.
+    Run {
+        study: PathBuf,
+        /// Output Arrow IPC (Feather v2) file.
+        #[arg(short, long)]
+        output: PathBuf,
+        #[arg(long, value_enum, default_value_t = Backend::Auto)]
+        backend: Backend,
+        #[arg(long, value_enum, default_value_t = Precision::F32)]
+        precision: Precision,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Runs per batch written to the file.
+        #[arg(long, default_value_t = 4096)]
+        batch_runs: u64,
+        /// No summary on stderr.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Validate a study and print its plan: runs, steps, memory and a time estimate.
+    Check {
+        study: PathBuf,
+        #[arg(long, value_enum, default_value_t = Precision::F32)]
+        precision: Precision,
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// The unit's static force–deflection, damper pressure–flow and rig-test curves, and its
+    /// linearised stiffness, natural frequency and critical damping at static.
+    Characteristics {
+        study: PathBuf,
+        /// Output Arrow IPC file of the curves.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+}
+
+/// A rayon pool with `threads` workers (all cores when None).
+fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(hydrogas::error::Error::Input {
+                file: "command line".into(),
+                message: "argument `--threads`: expected at least 1 thread, got 0".into(),
+            });
+        }
+        b = b.num_threads(n);
+    }
+    b.build()
+        .map_err(|e| hydrogas::error::Error::Run(format!("cannot start worker threads: {e}")))
+}
+
+pub fn dispatch(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run {
+            study,
+            output,
+            backend,
+            precision,
+            threads,
+            batch_runs,
+            quiet,
+        } => run::run(
+            &study, &output, backend, precision, threads, batch_runs, quiet,
+        ),
+        Command::Check {
+            study,
+            precision,
+            threads,
+        } => check::check(&study, precision, threads),
+        Command::Characteristics { study, output } => {
+            characteristics::characteristics(&study, &output)
+        }
+    }
+}

@@ -1,0 +1,11 @@
+//! hydrogas: Monte Carlo design-space exploration of semi-active hydro-gas suspensions for
+//! tracked vehicles (physics after Solomon & Padmanabhan, J. Terramechanics 48, 2011).
+
+pub mod engine;
+pub mod error;
+pub mod metrics;
+pub mod model;
+pub mod output;
+pub mod real;
+pub mod study;
+pub mod terrain;

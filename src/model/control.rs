@@ -1,0 +1,204 @@
+//! Semi-active control (DESIGN §3.2): laws give a desired damping coefficient c ≥ 0 (the damper
+//! is asked for the hull force −c v_rel, always dissipative), actuators turn it into a valve
+//! opening. v_s: hull velocity, v_u: wheel velocity, v_rel = v_s − v_u, a_s: hull acceleration.
+
+use crate::model::hsu::{damper_force_n, kinematics, valve_opening_for_force, HsuParams};
+use crate::real::Real;
+use crate::study::spec::{Actuator, Control, Law};
+
+/// Controller parameters in the engine's precision.
+#[derive(Clone, Copy, Debug)]
+pub struct ControlParams<R> {
+    pub law: Law,
+    pub actuator: Actuator,
+    pub u_passive: R,
+    pub csky_ns_per_m: R,
+    pub cground_ns_per_m: R,
+    pub hybrid_alpha: R,
+    pub c_min_ns_per_m: R,
+    pub c_max_ns_per_m: R,
+    pub sh_add_crossover_rad_per_s: R,
+    pub kp: R,
+    pub ki_per_s: R,
+    pub kd_s: R,
+    pub u_ff: R,
+    /// Steps between controller samples (f_ctrl = 1 / (steps dt)).
+    pub pid_sample_steps: u32,
+    pub pid_sample_period_s: R,
+    pub valve_time_constant_s: R,
+    pub force_ref_n: R,
+}
+
+impl<R: Real> ControlParams<R> {
+    pub fn new(c: &Control, dt_s: f64) -> Self {
+        let f = R::from_f64;
+        let steps = ((1.0 / (c.pid.sample_rate_hz * dt_s)).round() as u32).max(1);
+        ControlParams {
+            law: c.law,
+            actuator: c.actuator,
+            u_passive: f(c.u_passive),
+            csky_ns_per_m: f(c.csky_ns_per_m),
+            cground_ns_per_m: f(c.cground_ns_per_m),
+            hybrid_alpha: f(c.hybrid_alpha),
+            c_min_ns_per_m: f(c.c_min_ns_per_m),
+            c_max_ns_per_m: f(c.c_max_ns_per_m),
+            sh_add_crossover_rad_per_s: f(c.sh_add_crossover_rad_per_s),
+            kp: f(c.pid.kp),
+            ki_per_s: f(c.pid.ki),
+            kd_s: f(c.pid.kd),
+            u_ff: f(c.pid.u_ff),
+            pid_sample_steps: steps,
+            pid_sample_period_s: f(steps as f64 * dt_s),
+            valve_time_constant_s: f(c.pid.valve_time_constant_s),
+            force_ref_n: f(c.pid.force_ref_n),
+        }
+    }
+}
+
+/// Sky-hook coefficient: Csky v_s / v_rel where v_s v_rel > 0 (the force −Csky v_s is
+/// dissipative there), else 0 (Karnopp 1974).
+#[inline(always)]
+pub fn skyhook_coefficient<R: Real>(c: &ControlParams<R>, v_s: R, v_rel: R) -> R {
+    if v_s * v_rel > R::ZERO {
+        c.csky_ns_per_m * v_s / v_rel
+    } else {
+        R::ZERO
+    }
+}
+
+/// Ground-hook coefficient: −Cgnd v_u / v_rel where v_u v_rel < 0 (wheel force −Cgnd v_u), else 0
+/// (Valášek 1997).
+#[inline(always)]
+pub fn groundhook_coefficient<R: Real>(c: &ControlParams<R>, v_u: R, v_rel: R) -> R {
+    if v_u * v_rel < R::ZERO {
+        -c.cground_ns_per_m * v_u / v_rel
+    } else {
+        R::ZERO
+    }
+}
+
+/// Desired damping coefficient c ≥ 0, N s/m, of each law:
+/// - `skyhook-on-off` (the paper's): Csky v_s/v_rel when v_s v_rel > 0, else c_min;
+/// - `skyhook-continuous`: the same clipped to [c_min, c_max];
+/// - `groundhook`: −Cgnd v_u/v_rel when v_u v_rel < 0, else c_min, clipped;
+/// - `hybrid`: α·sky-hook + (1 − α)·ground-hook, clipped (Ahmadian 2004);
+/// - `add`: c_max when a_s v_rel > 0, else c_min (Savaresi 2005, acceleration-driven damper);
+/// - `sh-add`: sky-hook's switch where a_s² ≤ α² v_s², ADD's elsewhere (Savaresi 2007);
+/// - `passive`: not used (the valve stays at u_passive).
+#[inline(always)]
+pub fn desired_damping_ns_per_m<R: Real>(c: &ControlParams<R>, v_s: R, v_u: R, a_s: R) -> R {
+    let v_rel = v_s - v_u;
+    match c.law {
+        Law::Passive => R::ZERO,
+        Law::SkyhookOnOff => {
+            if v_s * v_rel > R::ZERO {
+                skyhook_coefficient(c, v_s, v_rel)
+            } else {
+                c.c_min_ns_per_m
+            }
+        }
+        Law::SkyhookContinuous => {
+            skyhook_coefficient(c, v_s, v_rel).clamp(c.c_min_ns_per_m, c.c_max_ns_per_m)
+        }
+        Law::Groundhook => {
+            groundhook_coefficient(c, v_u, v_rel).clamp(c.c_min_ns_per_m, c.c_max_ns_per_m)
+        }
+        Law::Hybrid => (c.hybrid_alpha * skyhook_coefficient(c, v_s, v_rel)
+            + (R::ONE - c.hybrid_alpha) * groundhook_coefficient(c, v_u, v_rel))
+        .clamp(c.c_min_ns_per_m, c.c_max_ns_per_m),
+        Law::Add => {
+            if a_s * v_rel > R::ZERO {
+                c.c_max_ns_per_m
+            } else {
+                c.c_min_ns_per_m
+            }
+        }
+        Law::ShAdd => {
+            let alpha = c.sh_add_crossover_rad_per_s;
+            let switch = if a_s * a_s <= alpha * alpha * v_s * v_s {
+                v_s * v_rel
+            } else {
+                a_s * v_rel
+            };
+            if switch > R::ZERO {
+                c.c_max_ns_per_m
+            } else {
+                c.c_min_ns_per_m
+            }
+        }
+    }
+}
+
+/// Controller memory carried from step to step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ControllerState<R> {
+    /// Opening held for this step (ideal actuator, passive) or the commanded opening (PID).
+    pub u_cmd: R,
+    /// ∫e dt of the PID.
+    pub integral_s: R,
+    /// Error at the previous PID sample.
+    pub error_prev: R,
+    /// Whether the last command was clipped at 0 or 1.
+    pub saturated: bool,
+}
+
+/// One controller update at a step (the valve opening for `ideal`/`passive`, or the PID's
+/// command for `pid-valve`, only on its sample steps — zero-order hold between them).
+///
+/// PID on e = (|F_d| − |F_des|)/F_ref, both dissipative magnitudes (e > 0: too much damping,
+/// open the valve): u_cmd = clamp(u_ff + Kp e + Ki ∫e + Kd ė, 0, 1), with conditional
+/// integration as anti-windup (the integral is frozen while the command is saturated and the
+/// error would push it further).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn control_update<R: Real>(
+    c: &ControlParams<R>,
+    hsu: &HsuParams<R>,
+    state: &mut ControllerState<R>,
+    step: u32,
+    travel_m: R,
+    valve_opening: R,
+    v_s: R,
+    v_u: R,
+    a_s: R,
+) {
+    if c.law == Law::Passive {
+        state.u_cmd = c.u_passive;
+        state.saturated = c.u_passive <= R::ZERO || c.u_passive >= R::ONE;
+        return;
+    }
+    let v_rel = v_s - v_u;
+    let travel_rate_mps = -v_rel;
+    let force_des_n = desired_damping_ns_per_m(c, v_s, v_u, a_s) * v_rel.abs();
+    let kin = kinematics(hsu, travel_m);
+    match c.actuator {
+        Actuator::Ideal => {
+            let flow_m3ps = hsu.piston_area_m2 * kin.motion_ratio * travel_rate_mps;
+            let (u, u_raw) = valve_opening_for_force(hsu, flow_m3ps, kin.motion_ratio, force_des_n);
+            state.u_cmd = u;
+            state.saturated = u_raw <= R::ZERO || u_raw >= R::ONE;
+        }
+        Actuator::PidValve => {
+            if step % c.pid_sample_steps != 0 {
+                return;
+            }
+            let (force_n, _) = damper_force_n(hsu, travel_rate_mps, &kin, valve_opening);
+            let error = (force_n.abs() - force_des_n) / c.force_ref_n;
+            let derivative = if step == 0 {
+                R::ZERO
+            } else {
+                (error - state.error_prev) / c.pid_sample_period_s
+            };
+            let integral = state.integral_s + error * c.pid_sample_period_s;
+            let u_raw = c.u_ff + c.kp * error + c.ki_per_s * integral + c.kd_s * derivative;
+            let winding_up =
+                (u_raw >= R::ONE && error > R::ZERO) || (u_raw <= R::ZERO && error < R::ZERO);
+            if !winding_up {
+                state.integral_s = integral;
+            }
+            state.error_prev = error;
+            state.u_cmd = u_raw.clamp(R::ZERO, R::ONE);
+            state.saturated = u_raw <= R::ZERO || u_raw >= R::ONE;
+        }
+    }
+}

@@ -1,0 +1,348 @@
+//! The quarter-car (DESIGN §3.3): sprung mass on one hydro-gas unit, unsprung mass on a
+//! unilateral wheel–track–ground contact; classical RK4 with the controller held over each step.
+//!
+//! m_s z̈_s = F_u − m_s g,  m_u z̈_u = F_c − F_u − m_u g,
+//! F_c = max(0, k_t (z_r − z_u + d_t) + c_t (ż_r − ż_u)), δ = δ_static + z_u − z_s.
+
+use crate::metrics::{Accumulator, Metrics, Sample};
+use crate::model::control::{control_update, ControlParams, ControllerState};
+use crate::model::hsu::{kinematics, spring_force_n, unit_force, HsuParams};
+use crate::real::Real;
+use crate::study::spec::{Actuator, Model, G_MPS2};
+use crate::terrain::terrain_sample;
+
+/// Quarter-car parameters in the engine's precision.
+#[derive(Clone, Copy, Debug)]
+pub struct QuarterCarParams<R> {
+    pub hsu: HsuParams<R>,
+    pub control: ControlParams<R>,
+    pub sprung_mass_kg: R,
+    pub unsprung_mass_kg: R,
+    pub contact_stiffness_n_per_m: R,
+    pub contact_damping_ns_per_m: R,
+    pub gravity_mps2: R,
+    /// δ at static equilibrium, m.
+    pub static_travel_m: R,
+    /// d_t = (m_s + m_u) g / k_t, m.
+    pub static_contact_deflection_m: R,
+    pub valve_is_state: bool,
+}
+
+/// Why a design has no static position inside its travel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NoEquilibrium(pub String);
+
+/// Static travel δ_s where the spring carries `load_n`, by safeguarded Newton on [0, δ_max]
+/// (f64). The spring force must rise through the load inside the travel.
+pub fn static_travel_m(hsu: &HsuParams<f64>, load_n: f64) -> Result<f64, NoEquilibrium> {
+    let force = |d: f64| spring_force_n(hsu, d, &kinematics(hsu, d)).0;
+    let (mut lo, mut hi) = (0.0, hsu.travel_max_m);
+    let (f_lo, f_hi) = (force(lo) - load_n, force(hi) - load_n);
+    if f_lo > 0.0 {
+        return Err(NoEquilibrium(format!(
+            "the spring force at full rebound ({:.0} N) already exceeds the static load ({load_n:.0} N): lower the precharge",
+            f_lo + load_n
+        )));
+    }
+    if f_hi < 0.0 {
+        return Err(NoEquilibrium(format!(
+            "the spring force at full bump ({:.0} N) cannot carry the static load ({load_n:.0} N): raise the precharge",
+            f_hi + load_n
+        )));
+    }
+    let mut d = 0.5 * (lo + hi);
+    for _ in 0..100 {
+        let f = force(d) - load_n;
+        if f.abs() <= 1e-13 * load_n {
+            break;
+        }
+        if f > 0.0 {
+            hi = d;
+        } else {
+            lo = d;
+        }
+        let h = 1e-7 * hsu.travel_max_m;
+        let slope = (force(d + h) - force(d - h)) / (2.0 * h);
+        let newton = d - f / slope;
+        d = if newton > lo && newton < hi {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+    }
+    Ok(d)
+}
+
+impl<R: Real> QuarterCarParams<R> {
+    /// Builds the run parameters, solving the static equilibrium in f64.
+    pub fn new(m: &Model) -> Result<Self, NoEquilibrium> {
+        let hsu64 = HsuParams::<f64>::new(&m.suspension);
+        let load_n = m.vehicle.sprung_mass_kg * G_MPS2;
+        let static_travel = static_travel_m(&hsu64, load_n)?;
+        let f = R::from_f64;
+        Ok(QuarterCarParams {
+            hsu: HsuParams::new(&m.suspension),
+            control: ControlParams::new(&m.control, m.simulation.dt_s),
+            sprung_mass_kg: f(m.vehicle.sprung_mass_kg),
+            unsprung_mass_kg: f(m.vehicle.unsprung_mass_kg),
+            contact_stiffness_n_per_m: f(m.vehicle.contact_stiffness_n_per_m),
+            contact_damping_ns_per_m: f(m.vehicle.contact_damping_ns_per_m),
+            gravity_mps2: f(G_MPS2),
+            static_travel_m: f(static_travel),
+            static_contact_deflection_m: f((m.vehicle.sprung_mass_kg + m.vehicle.unsprung_mass_kg)
+                * G_MPS2
+                / m.vehicle.contact_stiffness_n_per_m),
+            valve_is_state: m.control.actuator == Actuator::PidValve
+                && m.control.law != crate::study::spec::Law::Passive,
+        })
+    }
+
+    /// Contact force at rest, (m_s + m_u) g, N.
+    pub fn static_contact_force_n(&self) -> R {
+        (self.sprung_mass_kg + self.unsprung_mass_kg) * self.gravity_mps2
+    }
+}
+
+/// Dynamic state: displacements from static equilibrium, velocities, and the valve opening.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct QuarterCarState<R> {
+    pub hull_z_m: R,
+    pub hull_v_mps: R,
+    pub wheel_z_m: R,
+    pub wheel_v_mps: R,
+    pub valve_opening: R,
+}
+
+/// What the derivative also knows at a state.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct QuarterCarOutputs<R> {
+    pub hull_accel_mps2: R,
+    pub travel_m: R,
+    pub travel_rate_mps: R,
+    pub contact_force_n: R,
+    pub damper_n: R,
+    pub damper_dp_pa: R,
+    pub gas_pressure_pa: R,
+    pub stop_contact: bool,
+}
+
+/// Unilateral contact F_c = max(0, k_t (z_r − z_u + d_t) + c_t (ż_r − ż_u)).
+#[inline(always)]
+pub fn contact_force_n<R: Real>(
+    p: &QuarterCarParams<R>,
+    road_z_m: R,
+    road_rate_mps: R,
+    wheel_z_m: R,
+    wheel_v_mps: R,
+) -> R {
+    (p.contact_stiffness_n_per_m * (road_z_m - wheel_z_m + p.static_contact_deflection_m)
+        + p.contact_damping_ns_per_m * (road_rate_mps - wheel_v_mps))
+        .max(R::ZERO)
+}
+
+/// State derivative of the quarter-car; `valve_cmd` is the held command (the valve's target).
+#[inline(always)]
+pub fn quarter_car_derivative<R: Real>(
+    p: &QuarterCarParams<R>,
+    x: &QuarterCarState<R>,
+    road_z_m: R,
+    road_rate_mps: R,
+    valve_cmd: R,
+) -> (QuarterCarState<R>, QuarterCarOutputs<R>) {
+    let travel_m = p.static_travel_m + x.wheel_z_m - x.hull_z_m;
+    let travel_rate_mps = x.wheel_v_mps - x.hull_v_mps;
+    let unit = unit_force(&p.hsu, travel_m, travel_rate_mps, x.valve_opening);
+    let contact_n = contact_force_n(p, road_z_m, road_rate_mps, x.wheel_z_m, x.wheel_v_mps);
+    let hull_accel_mps2 = unit.total_n / p.sprung_mass_kg - p.gravity_mps2;
+    let wheel_accel_mps2 = (contact_n - unit.total_n) / p.unsprung_mass_kg - p.gravity_mps2;
+    let valve_rate = if p.valve_is_state {
+        (valve_cmd - x.valve_opening) / p.control.valve_time_constant_s
+    } else {
+        R::ZERO
+    };
+    (
+        QuarterCarState {
+            hull_z_m: x.hull_v_mps,
+            hull_v_mps: hull_accel_mps2,
+            wheel_z_m: x.wheel_v_mps,
+            wheel_v_mps: wheel_accel_mps2,
+            valve_opening: valve_rate,
+        },
+        QuarterCarOutputs {
+            hull_accel_mps2,
+            travel_m,
+            travel_rate_mps,
+            contact_force_n: contact_n,
+            damper_n: unit.damper_n,
+            damper_dp_pa: unit.damper_dp_pa,
+            gas_pressure_pa: unit.gas_pressure_pa,
+            stop_contact: unit.stop_contact,
+        },
+    )
+}
+
+/// x + h k, component-wise.
+#[inline(always)]
+pub fn state_axpy<R: Real>(
+    x: &QuarterCarState<R>,
+    h: R,
+    k: &QuarterCarState<R>,
+) -> QuarterCarState<R> {
+    QuarterCarState {
+        hull_z_m: x.hull_z_m + h * k.hull_z_m,
+        hull_v_mps: x.hull_v_mps + h * k.hull_v_mps,
+        wheel_z_m: x.wheel_z_m + h * k.wheel_z_m,
+        wheel_v_mps: x.wheel_v_mps + h * k.wheel_v_mps,
+        valve_opening: x.valve_opening + h * k.valve_opening,
+    }
+}
+
+/// The road at time t for a vehicle at constant speed from x = 0: (z m, ż m/s).
+#[inline(always)]
+pub fn road_input<R: Real>(z_m: &[R], spacing_m: R, speed_mps: R, t_s: R) -> (R, R) {
+    let (z, slope) = terrain_sample(z_m, spacing_m, speed_mps * t_s);
+    (z, speed_mps * slope)
+}
+
+/// Classical RK4 over one step from t_k = k dt; returns the new state and the outputs at the
+/// step's start (the k1 evaluation, which the metrics sample).
+#[inline(always)]
+pub fn quarter_car_rk4_step<R: Real>(
+    p: &QuarterCarParams<R>,
+    x: &QuarterCarState<R>,
+    z_m: &[R],
+    spacing_m: R,
+    speed_mps: R,
+    step: u32,
+    dt_s: R,
+    valve_cmd: R,
+) -> (QuarterCarState<R>, QuarterCarOutputs<R>) {
+    let half = R::from_f64(0.5);
+    let t0 = R::from_f64(step as f64) * dt_s;
+    let t_half = (R::from_f64(step as f64) + half) * dt_s;
+    let t1 = R::from_f64(step as f64 + 1.0) * dt_s;
+    let (r0, v0) = road_input(z_m, spacing_m, speed_mps, t0);
+    let (rh, vh) = road_input(z_m, spacing_m, speed_mps, t_half);
+    let (r1, v1) = road_input(z_m, spacing_m, speed_mps, t1);
+    let (k1, out) = quarter_car_derivative(p, x, r0, v0, valve_cmd);
+    let (k2, _) = quarter_car_derivative(p, &state_axpy(x, half * dt_s, &k1), rh, vh, valve_cmd);
+    let (k3, _) = quarter_car_derivative(p, &state_axpy(x, half * dt_s, &k2), rh, vh, valve_cmd);
+    let (k4, _) = quarter_car_derivative(p, &state_axpy(x, dt_s, &k3), r1, v1, valve_cmd);
+    let sixth = dt_s / R::from_f64(6.0);
+    let two = R::from_f64(2.0);
+    let sum = |a: R, b: R, c: R, d: R| a + two * b + two * c + d;
+    let next = QuarterCarState {
+        hull_z_m: x.hull_z_m + sixth * sum(k1.hull_z_m, k2.hull_z_m, k3.hull_z_m, k4.hull_z_m),
+        hull_v_mps: x.hull_v_mps
+            + sixth * sum(k1.hull_v_mps, k2.hull_v_mps, k3.hull_v_mps, k4.hull_v_mps),
+        wheel_z_m: x.wheel_z_m
+            + sixth * sum(k1.wheel_z_m, k2.wheel_z_m, k3.wheel_z_m, k4.wheel_z_m),
+        wheel_v_mps: x.wheel_v_mps
+            + sixth
+                * sum(
+                    k1.wheel_v_mps,
+                    k2.wheel_v_mps,
+                    k3.wheel_v_mps,
+                    k4.wheel_v_mps,
+                ),
+        valve_opening: x.valve_opening
+            + sixth
+                * sum(
+                    k1.valve_opening,
+                    k2.valve_opening,
+                    k3.valve_opening,
+                    k4.valve_opening,
+                ),
+    };
+    (next, out)
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunEnd {
+    Ok,
+    /// A non-finite state at this step.
+    Diverged(u32),
+}
+
+/// Integrates one run from static equilibrium for `steps` steps, calling `observe(step, state,
+/// outputs, valve command)` at each step start, and accumulating metrics from `metrics_from_step`.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_quarter_car<R: Real>(
+    p: &QuarterCarParams<R>,
+    z_m: &[R],
+    spacing_m: R,
+    speed_mps: R,
+    dt_s: R,
+    steps: u32,
+    metrics_from_step: u32,
+    mut observe: impl FnMut(u32, &QuarterCarState<R>, &QuarterCarOutputs<R>, R),
+) -> (RunEnd, Metrics) {
+    let mut x = QuarterCarState {
+        valve_opening: p.control.u_passive,
+        ..Default::default()
+    };
+    if p.valve_is_state {
+        x.valve_opening = p.control.u_ff;
+    }
+    let mut ctrl = ControllerState {
+        u_cmd: x.valve_opening,
+        ..Default::default()
+    };
+    let mut acc = Accumulator::<R>::default();
+    let mut hull_accel_mps2 = R::ZERO;
+    let static_contact_n = p.static_contact_force_n();
+    let mut end = RunEnd::Ok;
+    for step in 0..steps {
+        let travel_m = p.static_travel_m + x.wheel_z_m - x.hull_z_m;
+        control_update(
+            &p.control,
+            &p.hsu,
+            &mut ctrl,
+            step,
+            travel_m,
+            x.valve_opening,
+            x.hull_v_mps,
+            x.wheel_v_mps,
+            hull_accel_mps2,
+        );
+        if !p.valve_is_state {
+            x.valve_opening = ctrl.u_cmd;
+        }
+        let (next, out) =
+            quarter_car_rk4_step(p, &x, z_m, spacing_m, speed_mps, step, dt_s, ctrl.u_cmd);
+        observe(step, &x, &out, ctrl.u_cmd);
+        if step >= metrics_from_step {
+            acc.sample(
+                &Sample {
+                    accel_mps2: out.hull_accel_mps2,
+                    travel_from_static_m: out.travel_m - p.static_travel_m,
+                    stop_contact: out.stop_contact,
+                    contact_force_n: out.contact_force_n,
+                    damper_power_w: out.damper_n * out.travel_rate_mps,
+                    damper_dp_pa: out.damper_dp_pa,
+                    gas_pressure_pa: out.gas_pressure_pa,
+                    valve_saturated: ctrl.saturated,
+                },
+                static_contact_n,
+            );
+        }
+        hull_accel_mps2 = out.hull_accel_mps2;
+        let finite = next.hull_z_m.is_finite()
+            && next.hull_v_mps.is_finite()
+            && next.wheel_z_m.is_finite()
+            && next.wheel_v_mps.is_finite()
+            && next.valve_opening.is_finite();
+        if !finite {
+            end = RunEnd::Diverged(step);
+            break;
+        }
+        x = next;
+    }
+    let metrics = acc.finish(
+        p.static_travel_m.to_f64(),
+        p.hsu.travel_max_m.to_f64(),
+        static_contact_n.to_f64(),
+    );
+    (end, metrics)
+}

@@ -1,0 +1,3 @@
+//! Result files (DESIGN §5).
+
+pub mod arrow;

@@ -1,0 +1,350 @@
+//! The plan of a study: designs × terrain cases × speeds, each run a fully resolved parameter
+//! set. A run's index fixes its design, terrain and speed, so shards and batches agree.
+
+use super::spec::{Model, Terrain};
+use super::Study;
+use crate::error::{Error, Result};
+use crate::model::characteristics::{linearise, Linearised};
+use toml::Value;
+
+/// One varied quantity and its values, named by its dotted path (the output column's name).
+#[derive(Clone, Debug)]
+pub struct Axis {
+    pub name: String,
+    pub values: Vec<Value>,
+}
+
+impl Axis {
+    /// Whether every value is a number (Float64 column) rather than a string (Utf8 column).
+    pub fn is_numeric(&self) -> bool {
+        self.values
+            .iter()
+            .all(|v| v.as_float().is_some() || v.as_integer().is_some())
+    }
+}
+
+/// What a design is before it runs.
+#[derive(Clone, Debug)]
+pub enum DesignState {
+    /// Resolved, valid, with its static equilibrium and linearisation.
+    Ready(Box<Model>, Box<Linearised>),
+    /// A parameter outside its physical range (status `invalid`).
+    Invalid(String),
+    /// No static position inside the travel (status `no_equilibrium`).
+    NoEquilibrium(String),
+}
+
+/// A design: its state and its index into each design axis' values.
+#[derive(Clone, Debug)]
+pub struct Design {
+    pub state: DesignState,
+    pub axis_index: Vec<usize>,
+}
+
+/// A terrain case: the course and its index into each terrain axis.
+#[derive(Clone, Debug)]
+pub struct TerrainCase {
+    pub terrain: Terrain,
+    pub axis_index: Vec<usize>,
+}
+
+/// Which design, terrain and speed a run is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunIndex {
+    pub run_id: u64,
+    pub design_id: u64,
+    pub terrain_id: u64,
+    pub speed_index: usize,
+}
+
+#[derive(Clone, Debug)]
+pub struct Plan {
+    pub study: Study,
+    /// `variant` (when the study has `[[variant]]` cases) then the swept design paths.
+    pub design_axes: Vec<Axis>,
+    pub terrain_axes: Vec<Axis>,
+    pub designs: Vec<Design>,
+    pub terrains: Vec<TerrainCase>,
+    pub speeds_kmh: Vec<f64>,
+}
+
+/// Sets `path` (dot-separated) in a serialised parameter tree. Every segment must already exist,
+/// so a misspelt path is an error; integers and floats convert to the field's kind.
+fn set_path(tree: &mut toml::Table, path: &str, value: &Value) -> std::result::Result<(), String> {
+    let mut segments = path.split('.').peekable();
+    let mut table = tree;
+    while let Some(seg) = segments.next() {
+        let slot = table
+            .get_mut(seg)
+            .ok_or_else(|| format!("`{path}` is not a parameter (no `{seg}`)"))?;
+        if segments.peek().is_none() {
+            *slot = match (&*slot, value) {
+                (Value::Integer(_), Value::Float(f)) if f.fract() == 0.0 => {
+                    Value::Integer(*f as i64)
+                }
+                (Value::Float(_), Value::Integer(i)) => Value::Float(*i as f64),
+                _ => value.clone(),
+            };
+            return Ok(());
+        }
+        table = slot
+            .as_table_mut()
+            .ok_or_else(|| format!("`{path}`: `{seg}` is a value, not a table"))?;
+    }
+    Err(format!("`{path}` is empty"))
+}
+
+/// Applies overrides to the base and deserialises the result strictly.
+fn resolve(base: &toml::Table, overrides: &[(&str, &Value)]) -> std::result::Result<Model, String> {
+    let mut tree = base.clone();
+    for (path, value) in overrides {
+        set_path(&mut tree, path, value)?;
+    }
+    Value::Table(tree)
+        .try_into::<Model>()
+        .map_err(|e| e.to_string().trim().to_string())
+}
+
+/// Values of one sweep entry: a list, or `{ from, to, steps }` evenly spaced (both ends included).
+fn axis_values(key: &str, v: &Value) -> std::result::Result<Vec<Value>, String> {
+    let values = match v {
+        Value::Array(a) => a.clone(),
+        Value::Table(t) => {
+            for k in t.keys() {
+                if !["from", "to", "steps"].contains(&k.as_str()) {
+                    return Err(format!(
+                        "key `sweep.\"{key}\".{k}`: expected only `from`, `to` and `steps`"
+                    ));
+                }
+            }
+            let num = |k: &str| {
+                t.get(k)
+                    .and_then(|x| x.as_float().or(x.as_integer().map(|i| i as f64)))
+                    .ok_or_else(|| format!("key `sweep.\"{key}\".{k}`: expected a number"))
+            };
+            let (from, to) = (num("from")?, num("to")?);
+            let steps = t
+                .get("steps")
+                .and_then(|x| x.as_integer())
+                .filter(|&n| n >= 1)
+                .ok_or_else(|| {
+                    format!("key `sweep.\"{key}\".steps`: expected an integer of at least 1")
+                })?;
+            (0..steps)
+                .map(|i| {
+                    let f = if steps == 1 {
+                        0.0
+                    } else {
+                        i as f64 / (steps - 1) as f64
+                    };
+                    Value::Float(from + (to - from) * f)
+                })
+                .collect()
+        }
+        _ => {
+            return Err(format!(
+                "key `sweep.\"{key}\"`: expected a list of values or {{ from, to, steps }}"
+            ))
+        }
+    };
+    if values.is_empty() {
+        return Err(format!(
+            "key `sweep.\"{key}\"`: expected at least one value"
+        ));
+    }
+    let numeric = values
+        .iter()
+        .all(|x| x.as_float().is_some() || x.as_integer().is_some());
+    let strings = values.iter().all(|x| x.as_str().is_some());
+    if !numeric && !strings {
+        return Err(format!(
+            "key `sweep.\"{key}\"`: expected all numbers or all strings"
+        ));
+    }
+    Ok(values)
+}
+
+/// Mixed-radix decomposition of `index` over axes of the given sizes (last axis fastest).
+fn digits(mut index: usize, sizes: &[usize]) -> Vec<usize> {
+    let mut out = vec![0; sizes.len()];
+    for (slot, &n) in out.iter_mut().zip(sizes).rev() {
+        *slot = index % n;
+        index /= n;
+    }
+    out
+}
+
+impl Plan {
+    pub fn new(study: Study) -> Result<Plan> {
+        let file = study.path.clone();
+        let bad = |m: String| Error::input(&file, m);
+        let base = match Value::try_from(&study.base).map_err(|e| bad(e.to_string()))? {
+            Value::Table(t) => t,
+            _ => unreachable!("a struct serialises to a table"),
+        };
+        let mut design_axes = Vec::new();
+        let mut terrain_axes = Vec::new();
+        let mut speeds_kmh = vec![study.base.simulation.speed_kmh];
+        let mut variant_overrides: Vec<Vec<(String, Value)>> = Vec::new();
+        if !study.variants.is_empty() {
+            let mut names = Vec::new();
+            for (i, t) in study.variants.iter().enumerate() {
+                let name = t.get("name").and_then(|n| n.as_str()).ok_or_else(|| {
+                    bad(format!(
+                        "key `variant[{i}].name`: expected the variant's name (a string)"
+                    ))
+                })?;
+                let mut ov = Vec::new();
+                for (k, v) in t.iter().filter(|(k, _)| k.as_str() != "name") {
+                    if k.starts_with("terrain.") || k == "speed_kmh" {
+                        return Err(bad(format!(
+                            "key `variant[{i}].\"{k}\"`: variants set design parameters; sweep terrain and speed in [sweep]"
+                        )));
+                    }
+                    if let Err(m) = resolve(&base, &[(k, v)]) {
+                        return Err(bad(format!("key `variant[{i}].\"{k}\"`: {m}")));
+                    }
+                    ov.push((k.clone(), v.clone()));
+                }
+                names.push(Value::String(name.to_string()));
+                variant_overrides.push(ov);
+            }
+            design_axes.push(Axis {
+                name: "variant".into(),
+                values: names,
+            });
+        }
+        for (key, v) in &study.sweep {
+            let values = axis_values(key, v).map_err(bad)?;
+            if key == "speed_kmh" {
+                speeds_kmh = values
+                    .iter()
+                    .map(|x| x.as_float().or(x.as_integer().map(|i| i as f64)))
+                    .collect::<Option<Vec<f64>>>()
+                    .filter(|s| s.iter().all(|&x| x > 0.0 && x.is_finite()))
+                    .ok_or_else(|| {
+                        bad("key `sweep.speed_kmh`: expected positive speeds in km/h".into())
+                    })?;
+                continue;
+            }
+            if key == "simulation.speed_kmh" {
+                return Err(bad(
+                    "key `sweep.\"simulation.speed_kmh\"`: sweep speeds as `speed_kmh`".into(),
+                ));
+            }
+            if variant_overrides
+                .iter()
+                .any(|ov| ov.iter().any(|(k, _)| k == key))
+            {
+                return Err(bad(format!(
+                    "key `sweep.\"{key}\"`: also set by a [[variant]]; set it in one place"
+                )));
+            }
+            for x in &values {
+                if let Err(m) = resolve(&base, &[(key, x)]) {
+                    return Err(bad(format!("key `sweep.\"{key}\"`: {m}")));
+                }
+            }
+            let axis = Axis {
+                name: key.clone(),
+                values,
+            };
+            if key.starts_with("terrain.") {
+                terrain_axes.push(axis);
+            } else {
+                design_axes.push(axis);
+            }
+        }
+        let has_variants = !variant_overrides.is_empty();
+        let sizes: Vec<usize> = design_axes.iter().map(|a| a.values.len()).collect();
+        let n_designs: usize = sizes.iter().product();
+        let mut designs = Vec::with_capacity(n_designs);
+        for d in 0..n_designs {
+            let axis_index = digits(d, &sizes);
+            let mut ov: Vec<(&str, &Value)> = Vec::new();
+            for (a, (axis, &i)) in design_axes.iter().zip(&axis_index).enumerate() {
+                if has_variants && a == 0 {
+                    ov.extend(variant_overrides[i].iter().map(|(k, v)| (k.as_str(), v)));
+                } else {
+                    ov.push((axis.name.as_str(), &axis.values[i]));
+                }
+            }
+            let model = resolve(&base, &ov).map_err(&bad)?;
+            let state = match model.validate() {
+                Err(e) => DesignState::Invalid(e.to_string()),
+                Ok(()) => match linearise(&model) {
+                    Err(e) => DesignState::NoEquilibrium(e.0),
+                    Ok(lin) => {
+                        if model.simulation.dt_s > lin.max_stable_dt_s {
+                            return Err(bad(format!(
+                                "key `simulation.dt_s`: expected a step of at most {:.3e} s (2.8/ω of the stiffest mode{}), got {}",
+                                lin.max_stable_dt_s,
+                                if n_designs > 1 { format!(", design {d}") } else { String::new() },
+                                model.simulation.dt_s
+                            )));
+                        }
+                        DesignState::Ready(Box::new(model), Box::new(lin))
+                    }
+                },
+            };
+            designs.push(Design { state, axis_index });
+        }
+        let tsizes: Vec<usize> = terrain_axes.iter().map(|a| a.values.len()).collect();
+        let n_terrains: usize = tsizes.iter().product();
+        let mut terrains = Vec::with_capacity(n_terrains);
+        for t in 0..n_terrains {
+            let axis_index = digits(t, &tsizes);
+            let ov: Vec<(&str, &Value)> = terrain_axes
+                .iter()
+                .zip(&axis_index)
+                .map(|(a, &i)| (a.name.as_str(), &a.values[i]))
+                .collect();
+            let terrain = resolve(&base, &ov).map_err(bad)?.terrain;
+            terrain
+                .validate()
+                .map_err(|e| bad(format!("terrain case {t}: {e}")))?;
+            terrains.push(TerrainCase {
+                terrain,
+                axis_index,
+            });
+        }
+        Ok(Plan {
+            study,
+            design_axes,
+            terrain_axes,
+            designs,
+            terrains,
+            speeds_kmh,
+        })
+    }
+
+    pub fn runs(&self) -> u64 {
+        (self.designs.len() * self.terrains.len() * self.speeds_kmh.len()) as u64
+    }
+
+    /// run_id = (design_id · terrains + terrain_id) · speeds + speed index.
+    pub fn run_index(&self, run_id: u64) -> RunIndex {
+        let n_speeds = self.speeds_kmh.len() as u64;
+        let n_terrains = self.terrains.len() as u64;
+        RunIndex {
+            run_id,
+            design_id: run_id / (n_speeds * n_terrains),
+            terrain_id: (run_id / n_speeds) % n_terrains,
+            speed_index: (run_id % n_speeds) as usize,
+        }
+    }
+
+    /// Simulated duration of a run: `simulation.duration_s`, or the time to cross the course.
+    pub fn duration_s(&self, model: &Model, terrain: &Terrain, speed_kmh: f64) -> f64 {
+        if model.simulation.duration_s > 0.0 {
+            model.simulation.duration_s
+        } else {
+            terrain.length_m() / (speed_kmh / 3.6)
+        }
+    }
+
+    /// Number of RK4 steps of a run.
+    pub fn steps(&self, model: &Model, terrain: &Terrain, speed_kmh: f64) -> u32 {
+        (self.duration_s(model, terrain, speed_kmh) / model.simulation.dt_s).ceil() as u32
+    }
+}

@@ -1,0 +1,836 @@
+//! The study file's parameter tree (serde + TOML) with the documented defaults and the
+//! physical-range checks. Every field is addressable by its dotted path (`suspension.precharge_pa`).
+
+use serde::{Deserialize, Serialize};
+
+/// Standard gravity, m/s² (DESIGN §2).
+pub const G_MPS2: f64 = 9.80665;
+
+/// Which vehicle model a study integrates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModelKind {
+    QuarterCar,
+}
+
+/// `[study]`: identity of the study.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyInfo {
+    pub name: String,
+    #[serde(default = "default_model")]
+    pub model: ModelKind,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default)]
+    pub description: String,
+}
+
+fn default_model() -> ModelKind {
+    ModelKind::QuarterCar
+}
+
+/// `[simulation]`: integration and the run's speed.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Simulation {
+    /// RK4 step, s.
+    pub dt_s: f64,
+    /// Vehicle speed when `speed_kmh` is not swept, km/h.
+    pub speed_kmh: f64,
+    /// Metrics are accumulated from this time on, s.
+    pub metrics_from_s: f64,
+    /// Simulated time, s; 0 means "the time to cross the whole course" (lead-in, obstacle, lead-out).
+    pub duration_s: f64,
+    /// Spacing of the stored terrain profile, m (read by linear interpolation).
+    pub terrain_spacing_m: f64,
+}
+
+impl Default for Simulation {
+    fn default() -> Self {
+        Simulation {
+            dt_s: 0.0005,
+            speed_kmh: 40.0,
+            metrics_from_s: 0.0,
+            duration_s: 0.0,
+            terrain_spacing_m: 0.02,
+        }
+    }
+}
+
+/// `[vehicle]`: the quarter-car's masses and the wheel–track–ground contact.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Vehicle {
+    /// Sprung mass per station, kg (paper: 4100 kg).
+    pub sprung_mass_kg: f64,
+    /// Unsprung mass (road wheel, arm share, track share), kg (paper: 380 kg).
+    pub unsprung_mass_kg: f64,
+    /// Contact stiffness of road wheel + track pad + ground, N/m.
+    pub contact_stiffness_n_per_m: f64,
+    /// Contact damping, N s/m.
+    pub contact_damping_ns_per_m: f64,
+}
+
+impl Default for Vehicle {
+    fn default() -> Self {
+        Vehicle {
+            sprung_mass_kg: 4100.0,
+            unsprung_mass_kg: 380.0,
+            // Rubber-tyred road wheel on a rubber-padded track over firm ground: 10^6–10^7 N/m.
+            contact_stiffness_n_per_m: 3.0e6,
+            contact_damping_ns_per_m: 3000.0,
+        }
+    }
+}
+
+/// Spring model of the unit: the hydro-gas unit, or a linear spring (a test configuration).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SpringKind {
+    Gas,
+    Linear,
+}
+
+/// Damper model: the conductance network, or a linear dashpot (a test configuration).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DamperKind {
+    Hydraulic,
+    Linear,
+}
+
+/// `[suspension]`: the hydro-gas unit's kinematics and gas spring (DESIGN §3.1).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Suspension {
+    pub spring: SpringKind,
+    /// Trailing-arm length, pivot to wheel centre, m.
+    pub arm_length_m: f64,
+    /// Arm angle at full rebound (positive up), rad.
+    pub arm_angle_rebound_rad: f64,
+    /// Arm angle at full bump, rad.
+    pub arm_angle_bump_rad: f64,
+    /// Crank radius, m.
+    pub crank_radius_m: f64,
+    /// Crank angle relative to the arm, φ = θ + β, rad.
+    pub crank_phase_rad: f64,
+    /// Connecting-rod length, m.
+    pub rod_length_m: f64,
+    /// Offset of the piston line from the pivot, m.
+    pub piston_offset_m: f64,
+    /// Piston area, m².
+    pub piston_area_m2: f64,
+    /// Gas precharge at full rebound, Pa (absolute).
+    pub precharge_pa: f64,
+    /// Gas volume at full rebound, m³.
+    pub gas_volume_m3: f64,
+    /// Polytropic index n of p V^n = const.
+    pub polytropic_index: f64,
+    /// Ambient pressure acting on the other side of the piston, Pa.
+    pub ambient_pressure_pa: f64,
+    /// Spring rate of the linear test spring (free at full rebound), N/m.
+    pub linear_stiffness_n_per_m: f64,
+    pub damper: Damper,
+    pub stops: Stops,
+    pub friction: Friction,
+}
+
+impl Default for Suspension {
+    fn default() -> Self {
+        Suspension {
+            spring: SpringKind::Gas,
+            // Geometry of a heavy-tank trailing-arm unit: 0.56 m arm swinging from −43° to +11.5°
+            // gives 0.49 m of wheel travel (DESIGN §3.1 asks 0.45–0.55 m); a 0.18 m crank at
+            // 0.9 rad ahead of the arm on a 0.45 m rod gives a progressive motion ratio of
+            // 0.10 at rebound to 0.35 at bump and a 0.125 m piston stroke.
+            arm_length_m: 0.56,
+            arm_angle_rebound_rad: -0.75,
+            arm_angle_bump_rad: 0.20,
+            crank_radius_m: 0.18,
+            crank_phase_rad: 0.9,
+            rod_length_m: 0.45,
+            piston_offset_m: 0.0,
+            // 140 mm bore: the static pressure lands near 11 MPa, inside the 5–25 MPa of
+            // production hydro-gas units.
+            piston_area_m2: std::f64::consts::PI * 0.07 * 0.07,
+            // Gas volume sized so full bump leaves 22 % of V_0; precharge so the static wheel
+            // load of 4100 g sits at about 42 % of the travel.
+            precharge_pa: 7.0e6,
+            gas_volume_m3: 2.47e-3,
+            // Near-adiabatic compression of nitrogen at ride frequencies.
+            polytropic_index: 1.4,
+            ambient_pressure_pa: 101_325.0,
+            linear_stiffness_n_per_m: 160_000.0,
+            damper: Damper::default(),
+            stops: Stops::default(),
+            friction: Friction::default(),
+        }
+    }
+}
+
+/// `[suspension.damper]`: the conductance network between actuator cylinder and accumulator.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Damper {
+    pub model: DamperKind,
+    /// Coefficient of the linear test dashpot (wheel travel), N s/m.
+    pub linear_ns_per_m: f64,
+    /// Discharge coefficient C_d of every orifice.
+    pub discharge_coefficient: f64,
+    /// Oil density ρ, kg/m³.
+    pub fluid_density_kg_per_m3: f64,
+    /// Fixed bleed orifice (always open), m².
+    pub bleed_area_m2: f64,
+    /// Bump passage (check valve open for Q > 0), m².
+    pub bump_area_m2: f64,
+    /// Rebound passage (check valve open for Q < 0), m².
+    pub rebound_area_m2: f64,
+    /// Variable orifice area at u = 0, m².
+    pub valve_area_min_m2: f64,
+    /// Variable orifice area at u = 1, m².
+    pub valve_area_max_m2: f64,
+    /// Port in series with the parallel passages, m².
+    pub port_area_m2: f64,
+    /// Relief valve cracking pressure drop, Pa.
+    pub relief_crack_pa: f64,
+    /// Pressure drop at which the relief valve is fully open, Pa.
+    pub relief_full_pa: f64,
+    /// Relief valve area when fully open, m².
+    pub relief_area_m2: f64,
+}
+
+impl Default for Damper {
+    fn default() -> Self {
+        Damper {
+            model: DamperKind::Hydraulic,
+            linear_ns_per_m: 15_000.0,
+            // Sharp-edged orifices in mineral hydraulic oil.
+            discharge_coefficient: 0.7,
+            fluid_density_kg_per_m3: 870.0,
+            bleed_area_m2: 2.0e-6,
+            bump_area_m2: 18.0e-6,
+            rebound_area_m2: 6.0e-6,
+            valve_area_min_m2: 1.0e-6,
+            valve_area_max_m2: 40.0e-6,
+            port_area_m2: 200.0e-6,
+            relief_crack_pa: 4.25e6,
+            relief_full_pa: 7.0e6,
+            relief_area_m2: 40.0e-6,
+        }
+    }
+}
+
+/// `[suspension.stops]`: progressive bump and rebound stops beyond [0, δ_max].
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Stops {
+    pub bump_stiffness_n_per_m: f64,
+    pub bump_cubic_n_per_m3: f64,
+    pub rebound_stiffness_n_per_m: f64,
+    pub rebound_cubic_n_per_m3: f64,
+    /// Contact damping while a stop is engaged, N s/m.
+    pub damping_ns_per_m: f64,
+}
+
+impl Default for Stops {
+    fn default() -> Self {
+        Stops {
+            // Elastomer bump stop: 2 MN/m growing to ~6 MN/m at 25 mm of penetration.
+            bump_stiffness_n_per_m: 2.0e6,
+            bump_cubic_n_per_m3: 2.0e9,
+            rebound_stiffness_n_per_m: 2.0e6,
+            rebound_cubic_n_per_m3: 2.0e9,
+            damping_ns_per_m: 5000.0,
+        }
+    }
+}
+
+/// `[suspension.friction]`: seal friction F_c tanh(δ̇ / v_ε).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Friction {
+    pub seal_force_n: f64,
+    pub velocity_scale_mps: f64,
+}
+
+impl Default for Friction {
+    fn default() -> Self {
+        Friction {
+            seal_force_n: 0.0,
+            velocity_scale_mps: 0.01,
+        }
+    }
+}
+
+/// Semi-active control law (DESIGN §3.2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Law {
+    Passive,
+    SkyhookOnOff,
+    SkyhookContinuous,
+    Groundhook,
+    Hybrid,
+    Add,
+    ShAdd,
+}
+
+/// How the valve delivers the desired force (DESIGN §3.2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Actuator {
+    Ideal,
+    PidValve,
+}
+
+/// `[control]`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Control {
+    pub law: Law,
+    pub actuator: Actuator,
+    /// Valve opening of the passive unit (and minimum-damping fallback is u = 1).
+    pub u_passive: f64,
+    /// Sky-hook gain, N s/m (paper: 15000).
+    pub csky_ns_per_m: f64,
+    /// Ground-hook gain, N s/m.
+    pub cground_ns_per_m: f64,
+    /// Hybrid blend α: 1 is pure sky-hook, 0 pure ground-hook.
+    pub hybrid_alpha: f64,
+    /// Lower clip of the requested damping coefficient, N s/m.
+    pub c_min_ns_per_m: f64,
+    /// Upper clip, and the "on" value of ADD and SH-ADD, N s/m.
+    pub c_max_ns_per_m: f64,
+    /// SH-ADD crossover frequency α, rad/s.
+    pub sh_add_crossover_rad_per_s: f64,
+    pub pid: Pid,
+}
+
+impl Default for Control {
+    fn default() -> Self {
+        Control {
+            law: Law::Passive,
+            actuator: Actuator::Ideal,
+            u_passive: 0.5,
+            csky_ns_per_m: 15_000.0,
+            cground_ns_per_m: 15_000.0,
+            hybrid_alpha: 0.5,
+            c_min_ns_per_m: 0.0,
+            c_max_ns_per_m: 60_000.0,
+            // Near the body mode of the default unit (about 1.1 Hz).
+            sh_add_crossover_rad_per_s: 7.0,
+            pid: Pid::default(),
+        }
+    }
+}
+
+/// `[control.pid]`: the PID valve actuator.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Pid {
+    /// Proportional gain on the normalised force error.
+    pub kp: f64,
+    /// Integral gain, 1/s.
+    pub ki: f64,
+    /// Derivative gain, s.
+    pub kd: f64,
+    /// Feed-forward opening u_ff.
+    pub u_ff: f64,
+    /// Controller sample rate, Hz (zero-order hold between samples).
+    pub sample_rate_hz: f64,
+    /// First-order valve time constant τ_v, s.
+    pub valve_time_constant_s: f64,
+    /// Force that normalises the error, N.
+    pub force_ref_n: f64,
+}
+
+impl Default for Pid {
+    fn default() -> Self {
+        Pid {
+            kp: 2.0,
+            ki: 20.0,
+            kd: 0.0,
+            u_ff: 0.5,
+            sample_rate_hz: 500.0,
+            // Proportional damper valves respond in 5–20 ms.
+            valve_time_constant_s: 0.01,
+            force_ref_n: 10_000.0,
+        }
+    }
+}
+
+/// `[terrain]`: the course (DESIGN §3.5). Amplitude convention: `amplitude_m` of `sine` is the
+/// semi-amplitude (z = A sin 2πx/λ, peak-to-peak 2A); the `height_m` of every other shape is the
+/// crest height above the flat (peak-to-trough).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Terrain {
+    /// Flat road of the given length.
+    Flat { length_m: f64 },
+    /// `waves` continuous periods of z = A sin(2π x/λ).
+    Sine {
+        wavelength_m: f64,
+        amplitude_m: f64,
+        waves: u32,
+        #[serde(default = "lead_in")]
+        lead_in_m: f64,
+        #[serde(default = "lead_out")]
+        lead_out_m: f64,
+    },
+    /// `waves` continuous periods of z = (h/2)(1 − cos 2π x/λ).
+    Haversine {
+        wavelength_m: f64,
+        height_m: f64,
+        waves: u32,
+        #[serde(default = "lead_in")]
+        lead_in_m: f64,
+        #[serde(default = "lead_out")]
+        lead_out_m: f64,
+    },
+    /// One half-sine bump z = h sin(π x/L).
+    HalfSineBump {
+        length_m: f64,
+        height_m: f64,
+        #[serde(default = "lead_in")]
+        lead_in_m: f64,
+        #[serde(default = "lead_out")]
+        lead_out_m: f64,
+    },
+    /// Ramp up over `ramp_m`, flat top `top_m`, ramp down over `ramp_m`.
+    Trapezoid {
+        ramp_m: f64,
+        top_m: f64,
+        height_m: f64,
+        #[serde(default = "lead_in")]
+        lead_in_m: f64,
+        #[serde(default = "lead_out")]
+        lead_out_m: f64,
+    },
+    /// A step of `height_m` (negative: a step down) that stays for the rest of the course.
+    Step {
+        height_m: f64,
+        #[serde(default = "lead_in")]
+        lead_in_m: f64,
+        #[serde(default = "lead_out")]
+        lead_out_m: f64,
+    },
+    /// A rectangular pothole `depth_m` deep and `length_m` long.
+    Pothole {
+        length_m: f64,
+        depth_m: f64,
+        #[serde(default = "lead_in")]
+        lead_in_m: f64,
+        #[serde(default = "lead_out")]
+        lead_out_m: f64,
+    },
+}
+
+fn lead_in() -> f64 {
+    10.0
+}
+fn lead_out() -> f64 {
+    20.0
+}
+
+impl Default for Terrain {
+    fn default() -> Self {
+        // The paper's course: seven continuous 4 m waves of 150 mm.
+        Terrain::Sine {
+            wavelength_m: 4.0,
+            amplitude_m: 0.15,
+            waves: 7,
+            lead_in_m: lead_in(),
+            lead_out_m: lead_out(),
+        }
+    }
+}
+
+/// The resolved parameters of one run: everything besides the speed. A design's `terrain` is
+/// replaced by the run's terrain case when terrain parameters are swept.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Model {
+    pub simulation: Simulation,
+    pub vehicle: Vehicle,
+    pub suspension: Suspension,
+    pub control: Control,
+    pub terrain: Terrain,
+}
+
+/// A parameter outside its physical range: which key, what was expected, what was given.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RangeError {
+    pub key: String,
+    pub expected: String,
+    pub got: String,
+}
+
+impl std::fmt::Display for RangeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "key `{}`: expected {}, got {}",
+            self.key, self.expected, self.got
+        )
+    }
+}
+
+struct Checker {
+    errors: Vec<RangeError>,
+}
+
+impl Checker {
+    fn check(&mut self, key: &str, v: f64, ok: bool, expected: &str) {
+        if !ok || !v.is_finite() {
+            self.errors.push(RangeError {
+                key: key.to_string(),
+                expected: expected.to_string(),
+                got: format!("{v}"),
+            });
+        }
+    }
+    fn positive(&mut self, key: &str, v: f64, what: &str) {
+        self.check(key, v, v > 0.0, &format!("a positive {what}"));
+    }
+    fn non_negative(&mut self, key: &str, v: f64, what: &str) {
+        self.check(key, v, v >= 0.0, &format!("a non-negative {what}"));
+    }
+    fn unit_interval(&mut self, key: &str, v: f64) {
+        self.check(key, v, (0.0..=1.0).contains(&v), "a value in [0, 1]");
+    }
+}
+
+impl Model {
+    /// Checks every parameter against its physical range; the first violation is returned.
+    pub fn validate(&self) -> Result<(), RangeError> {
+        let mut c = Checker { errors: Vec::new() };
+        let s = &self.simulation;
+        c.positive("simulation.dt_s", s.dt_s, "time step in s");
+        c.positive("simulation.speed_kmh", s.speed_kmh, "speed in km/h");
+        c.non_negative("simulation.metrics_from_s", s.metrics_from_s, "time in s");
+        c.non_negative(
+            "simulation.duration_s",
+            s.duration_s,
+            "time in s (0: cross the course)",
+        );
+        c.positive(
+            "simulation.terrain_spacing_m",
+            s.terrain_spacing_m,
+            "length in m",
+        );
+        let v = &self.vehicle;
+        c.positive("vehicle.sprung_mass_kg", v.sprung_mass_kg, "mass in kg");
+        c.positive("vehicle.unsprung_mass_kg", v.unsprung_mass_kg, "mass in kg");
+        c.positive(
+            "vehicle.contact_stiffness_n_per_m",
+            v.contact_stiffness_n_per_m,
+            "stiffness in N/m",
+        );
+        c.non_negative(
+            "vehicle.contact_damping_ns_per_m",
+            v.contact_damping_ns_per_m,
+            "damping in N s/m",
+        );
+        let u = &self.suspension;
+        c.positive("suspension.arm_length_m", u.arm_length_m, "length in m");
+        c.check(
+            "suspension.arm_angle_rebound_rad",
+            u.arm_angle_rebound_rad,
+            u.arm_angle_rebound_rad > -1.5 && u.arm_angle_rebound_rad < u.arm_angle_bump_rad,
+            "an angle in (−1.5, arm_angle_bump_rad) rad",
+        );
+        c.check(
+            "suspension.arm_angle_bump_rad",
+            u.arm_angle_bump_rad,
+            u.arm_angle_bump_rad < 1.5,
+            "an angle below 1.5 rad",
+        );
+        c.positive("suspension.crank_radius_m", u.crank_radius_m, "length in m");
+        c.check(
+            "suspension.rod_length_m",
+            u.rod_length_m,
+            u.rod_length_m > u.crank_radius_m + u.piston_offset_m.abs(),
+            "a length above crank_radius_m + |piston_offset_m| (the rod must reach)",
+        );
+        c.check(
+            "suspension.crank_phase_rad",
+            u.crank_phase_rad,
+            true,
+            "an angle in rad",
+        );
+        c.check(
+            "suspension.piston_offset_m",
+            u.piston_offset_m,
+            true,
+            "a length in m",
+        );
+        c.positive("suspension.piston_area_m2", u.piston_area_m2, "area in m²");
+        c.check(
+            "suspension.precharge_pa",
+            u.precharge_pa,
+            u.precharge_pa > u.ambient_pressure_pa,
+            "an absolute pressure above ambient_pressure_pa",
+        );
+        c.positive("suspension.gas_volume_m3", u.gas_volume_m3, "volume in m³");
+        c.check(
+            "suspension.polytropic_index",
+            u.polytropic_index,
+            (1.0..=1.67).contains(&u.polytropic_index),
+            "an index in [1, 1.67] (isothermal to monatomic adiabatic)",
+        );
+        c.non_negative(
+            "suspension.ambient_pressure_pa",
+            u.ambient_pressure_pa,
+            "pressure in Pa",
+        );
+        c.positive(
+            "suspension.linear_stiffness_n_per_m",
+            u.linear_stiffness_n_per_m,
+            "stiffness in N/m",
+        );
+        let d = &u.damper;
+        c.non_negative(
+            "suspension.damper.linear_ns_per_m",
+            d.linear_ns_per_m,
+            "damping in N s/m",
+        );
+        c.check(
+            "suspension.damper.discharge_coefficient",
+            d.discharge_coefficient,
+            d.discharge_coefficient > 0.0 && d.discharge_coefficient <= 1.0,
+            "a coefficient in (0, 1]",
+        );
+        c.positive(
+            "suspension.damper.fluid_density_kg_per_m3",
+            d.fluid_density_kg_per_m3,
+            "density in kg/m³",
+        );
+        c.non_negative(
+            "suspension.damper.bleed_area_m2",
+            d.bleed_area_m2,
+            "area in m²",
+        );
+        c.non_negative(
+            "suspension.damper.bump_area_m2",
+            d.bump_area_m2,
+            "area in m²",
+        );
+        c.non_negative(
+            "suspension.damper.rebound_area_m2",
+            d.rebound_area_m2,
+            "area in m²",
+        );
+        c.non_negative(
+            "suspension.damper.valve_area_min_m2",
+            d.valve_area_min_m2,
+            "area in m²",
+        );
+        c.check(
+            "suspension.damper.valve_area_max_m2",
+            d.valve_area_max_m2,
+            d.valve_area_max_m2 > d.valve_area_min_m2,
+            "an area above valve_area_min_m2",
+        );
+        c.check(
+            "suspension.damper.bleed_area_m2",
+            d.bleed_area_m2,
+            d.bleed_area_m2 + d.valve_area_min_m2 > 0.0,
+            "bleed_area_m2 + valve_area_min_m2 > 0 (the damper must pass some flow)",
+        );
+        c.positive(
+            "suspension.damper.port_area_m2",
+            d.port_area_m2,
+            "area in m²",
+        );
+        c.positive(
+            "suspension.damper.relief_crack_pa",
+            d.relief_crack_pa,
+            "pressure in Pa",
+        );
+        c.check(
+            "suspension.damper.relief_full_pa",
+            d.relief_full_pa,
+            d.relief_full_pa > d.relief_crack_pa,
+            "a pressure above relief_crack_pa",
+        );
+        c.non_negative(
+            "suspension.damper.relief_area_m2",
+            d.relief_area_m2,
+            "area in m²",
+        );
+        let st = &u.stops;
+        c.positive(
+            "suspension.stops.bump_stiffness_n_per_m",
+            st.bump_stiffness_n_per_m,
+            "stiffness in N/m",
+        );
+        c.non_negative(
+            "suspension.stops.bump_cubic_n_per_m3",
+            st.bump_cubic_n_per_m3,
+            "coefficient in N/m³",
+        );
+        c.positive(
+            "suspension.stops.rebound_stiffness_n_per_m",
+            st.rebound_stiffness_n_per_m,
+            "stiffness in N/m",
+        );
+        c.non_negative(
+            "suspension.stops.rebound_cubic_n_per_m3",
+            st.rebound_cubic_n_per_m3,
+            "coefficient in N/m³",
+        );
+        c.non_negative(
+            "suspension.stops.damping_ns_per_m",
+            st.damping_ns_per_m,
+            "damping in N s/m",
+        );
+        c.non_negative(
+            "suspension.friction.seal_force_n",
+            u.friction.seal_force_n,
+            "force in N",
+        );
+        c.positive(
+            "suspension.friction.velocity_scale_mps",
+            u.friction.velocity_scale_mps,
+            "velocity in m/s",
+        );
+        let k = &self.control;
+        c.unit_interval("control.u_passive", k.u_passive);
+        c.non_negative("control.csky_ns_per_m", k.csky_ns_per_m, "damping in N s/m");
+        c.non_negative(
+            "control.cground_ns_per_m",
+            k.cground_ns_per_m,
+            "damping in N s/m",
+        );
+        c.unit_interval("control.hybrid_alpha", k.hybrid_alpha);
+        c.non_negative(
+            "control.c_min_ns_per_m",
+            k.c_min_ns_per_m,
+            "damping in N s/m",
+        );
+        c.check(
+            "control.c_max_ns_per_m",
+            k.c_max_ns_per_m,
+            k.c_max_ns_per_m >= k.c_min_ns_per_m,
+            "a damping at least c_min_ns_per_m",
+        );
+        c.non_negative(
+            "control.sh_add_crossover_rad_per_s",
+            k.sh_add_crossover_rad_per_s,
+            "frequency in rad/s",
+        );
+        let p = &k.pid;
+        c.non_negative("control.pid.kp", p.kp, "gain");
+        c.non_negative("control.pid.ki", p.ki, "gain in 1/s");
+        c.non_negative("control.pid.kd", p.kd, "gain in s");
+        c.unit_interval("control.pid.u_ff", p.u_ff);
+        c.positive("control.pid.sample_rate_hz", p.sample_rate_hz, "rate in Hz");
+        c.positive(
+            "control.pid.valve_time_constant_s",
+            p.valve_time_constant_s,
+            "time in s",
+        );
+        c.positive("control.pid.force_ref_n", p.force_ref_n, "force in N");
+        match c.errors.into_iter().next() {
+            Some(e) => Err(e),
+            None => {
+                self.terrain.validate()?;
+                crate::model::hsu::validate_geometry(&self.suspension)
+            }
+        }
+    }
+}
+
+impl Terrain {
+    /// Checks the course's dimensions; `key` prefixes are `terrain.`.
+    pub fn validate(&self) -> Result<(), RangeError> {
+        let mut c = Checker { errors: Vec::new() };
+        let (lead_in_m, lead_out_m) = match self {
+            Terrain::Flat { length_m } => {
+                c.positive("terrain.length_m", *length_m, "length in m");
+                (0.0, 0.0)
+            }
+            Terrain::Sine {
+                wavelength_m,
+                amplitude_m,
+                waves,
+                lead_in_m,
+                lead_out_m,
+            } => {
+                c.positive("terrain.wavelength_m", *wavelength_m, "length in m");
+                c.non_negative("terrain.amplitude_m", *amplitude_m, "amplitude in m");
+                c.check(
+                    "terrain.waves",
+                    *waves as f64,
+                    *waves >= 1,
+                    "at least 1 wave",
+                );
+                (*lead_in_m, *lead_out_m)
+            }
+            Terrain::Haversine {
+                wavelength_m,
+                height_m,
+                waves,
+                lead_in_m,
+                lead_out_m,
+            } => {
+                c.positive("terrain.wavelength_m", *wavelength_m, "length in m");
+                c.check(
+                    "terrain.waves",
+                    *waves as f64,
+                    *waves >= 1,
+                    "at least 1 wave",
+                );
+                c.check("terrain.height_m", *height_m, true, "a height in m");
+                (*lead_in_m, *lead_out_m)
+            }
+            Terrain::HalfSineBump {
+                length_m,
+                height_m,
+                lead_in_m,
+                lead_out_m,
+            } => {
+                c.positive("terrain.length_m", *length_m, "length in m");
+                c.check("terrain.height_m", *height_m, true, "a height in m");
+                (*lead_in_m, *lead_out_m)
+            }
+            Terrain::Trapezoid {
+                ramp_m,
+                top_m,
+                height_m,
+                lead_in_m,
+                lead_out_m,
+            } => {
+                c.positive("terrain.ramp_m", *ramp_m, "length in m");
+                c.non_negative("terrain.top_m", *top_m, "length in m");
+                c.check("terrain.height_m", *height_m, true, "a height in m");
+                (*lead_in_m, *lead_out_m)
+            }
+            Terrain::Step {
+                height_m,
+                lead_in_m,
+                lead_out_m,
+            } => {
+                c.check("terrain.height_m", *height_m, true, "a height in m");
+                (*lead_in_m, *lead_out_m)
+            }
+            Terrain::Pothole {
+                length_m,
+                depth_m,
+                lead_in_m,
+                lead_out_m,
+            } => {
+                c.positive("terrain.length_m", *length_m, "length in m");
+                c.non_negative("terrain.depth_m", *depth_m, "depth in m");
+                (*lead_in_m, *lead_out_m)
+            }
+        };
+        c.non_negative("terrain.lead_in_m", lead_in_m, "length in m");
+        c.non_negative("terrain.lead_out_m", lead_out_m, "length in m");
+        match c.errors.into_iter().next() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+}
