@@ -218,9 +218,8 @@ fn friction_is_smooth_coulomb() {
 
 #[test]
 fn non_monotonic_geometry_is_rejected() {
-    let mut s = Suspension::default();
     // A crank phase that passes the slider-crank's dead centre inside the travel.
-    s.crank_phase_rad = -0.3;
+    let s = Suspension { crank_phase_rad: -0.3, ..Default::default() };
     let e = validate_geometry(&s).unwrap_err();
     assert_eq!(e.key, "suspension.crank_phase_rad");
 }

@@ -2,7 +2,7 @@
 //! and results are collected in run order, so output is identical for any thread count.
 
 use super::{RunResult, Status};
-use crate::model::quarter_car::{simulate_quarter_car, QuarterCarParams, RunEnd};
+use crate::model::quarter_car::{simulate_quarter_car, QuarterCarParams, Road, RunEnd};
 use crate::real::Real;
 use crate::study::plan::{DesignState, Plan};
 use crate::terrain::Profile;
@@ -67,9 +67,7 @@ pub fn run_one<R: Real>(plan: &Plan, prepared: &Prepared<R>, run_id: u64) -> Run
     let profile = &prepared.profiles[ix.terrain_id as usize];
     let (end, metrics) = simulate_quarter_car(
         params,
-        &profile.z_m,
-        profile.spacing_m,
-        R::from_f64(speed_kmh / 3.6),
+        &Road { z_m: &profile.z_m, spacing_m: profile.spacing_m, speed_mps: R::from_f64(speed_kmh / 3.6) },
         R::from_f64(dt_s),
         steps,
         metrics_from_step,

@@ -197,11 +197,19 @@ pub fn state_axpy<R: Real>(
     }
 }
 
-/// The road at time t for a vehicle at constant speed from x = 0: (z m, ż m/s).
+/// A stored profile driven over at constant speed from x = 0.
+#[derive(Clone, Copy, Debug)]
+pub struct Road<'a, R> {
+    pub z_m: &'a [R],
+    pub spacing_m: R,
+    pub speed_mps: R,
+}
+
+/// The road under the wheel at time t: (z m, ż = V dz/dx m/s).
 #[inline(always)]
-pub fn road_input<R: Real>(z_m: &[R], spacing_m: R, speed_mps: R, t_s: R) -> (R, R) {
-    let (z, slope) = terrain_sample(z_m, spacing_m, speed_mps * t_s);
-    (z, speed_mps * slope)
+pub fn road_input<R: Real>(road: &Road<R>, t_s: R) -> (R, R) {
+    let (z, slope) = terrain_sample(road.z_m, road.spacing_m, road.speed_mps * t_s);
+    (z, road.speed_mps * slope)
 }
 
 /// Classical RK4 over one step from t_k = k dt; returns the new state and the outputs at the
@@ -210,9 +218,7 @@ pub fn road_input<R: Real>(z_m: &[R], spacing_m: R, speed_mps: R, t_s: R) -> (R,
 pub fn quarter_car_rk4_step<R: Real>(
     p: &QuarterCarParams<R>,
     x: &QuarterCarState<R>,
-    z_m: &[R],
-    spacing_m: R,
-    speed_mps: R,
+    road: &Road<R>,
     step: u32,
     dt_s: R,
     valve_cmd: R,
@@ -221,9 +227,9 @@ pub fn quarter_car_rk4_step<R: Real>(
     let t0 = R::from_f64(step as f64) * dt_s;
     let t_half = (R::from_f64(step as f64) + half) * dt_s;
     let t1 = R::from_f64(step as f64 + 1.0) * dt_s;
-    let (r0, v0) = road_input(z_m, spacing_m, speed_mps, t0);
-    let (rh, vh) = road_input(z_m, spacing_m, speed_mps, t_half);
-    let (r1, v1) = road_input(z_m, spacing_m, speed_mps, t1);
+    let (r0, v0) = road_input(road, t0);
+    let (rh, vh) = road_input(road, t_half);
+    let (r1, v1) = road_input(road, t1);
     let (k1, out) = quarter_car_derivative(p, x, r0, v0, valve_cmd);
     let (k2, _) = quarter_car_derivative(p, &state_axpy(x, half * dt_s, &k1), rh, vh, valve_cmd);
     let (k3, _) = quarter_car_derivative(p, &state_axpy(x, half * dt_s, &k2), rh, vh, valve_cmd);
@@ -267,12 +273,9 @@ pub enum RunEnd {
 
 /// Integrates one run from static equilibrium for `steps` steps, calling `observe(step, state,
 /// outputs, valve command)` at each step start, and accumulating metrics from `metrics_from_step`.
-#[allow(clippy::too_many_arguments)]
 pub fn simulate_quarter_car<R: Real>(
     p: &QuarterCarParams<R>,
-    z_m: &[R],
-    spacing_m: R,
-    speed_mps: R,
+    road: &Road<R>,
     dt_s: R,
     steps: u32,
     metrics_from_step: u32,
@@ -310,7 +313,7 @@ pub fn simulate_quarter_car<R: Real>(
             x.valve_opening = ctrl.u_cmd;
         }
         let (next, out) =
-            quarter_car_rk4_step(p, &x, z_m, spacing_m, speed_mps, step, dt_s, ctrl.u_cmd);
+            quarter_car_rk4_step(p, &x, road, step, dt_s, ctrl.u_cmd);
         observe(step, &x, &out, ctrl.u_cmd);
         if step >= metrics_from_step {
             acc.sample(
