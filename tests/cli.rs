@@ -7,16 +7,27 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn hydrogas(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hydrogas")).args(args).output().expect("the binary runs")
+    Command::new(env!("CARGO_BIN_EXE_hydrogas"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
 }
 
 fn study(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("studies").join(name).display().to_string()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("studies")
+        .join(name)
+        .display()
+        .to_string()
 }
 
 fn run_ok(args: &[&str]) {
     let out = hydrogas(args);
-    assert!(out.status.success(), "{args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 fn table(path: &Path) -> RecordBatch {
@@ -25,11 +36,21 @@ fn table(path: &Path) -> RecordBatch {
 }
 
 fn f64_col(t: &RecordBatch, name: &str) -> Float64Array {
-    t.column_by_name(name).unwrap_or_else(|| panic!("column {name}")).as_any().downcast_ref::<Float64Array>().unwrap().clone()
+    t.column_by_name(name)
+        .unwrap_or_else(|| panic!("column {name}"))
+        .as_any()
+        .downcast_ref::<Float64Array>()
+        .unwrap()
+        .clone()
 }
 
 fn str_col(t: &RecordBatch, name: &str) -> StringArray {
-    t.column_by_name(name).unwrap().as_any().downcast_ref::<StringArray>().unwrap().clone()
+    t.column_by_name(name)
+        .unwrap()
+        .as_any()
+        .downcast_ref::<StringArray>()
+        .unwrap()
+        .clone()
 }
 
 fn tmp(dir: &tempfile::TempDir, name: &str) -> PathBuf {
@@ -38,7 +59,11 @@ fn tmp(dir: &tempfile::TempDir, name: &str) -> PathBuf {
 
 /// Metrics that count samples: where they are small, a threshold crossing moving across a sample
 /// boundary changes them by one sample at entry and one at exit, more than 1e-3 of the value.
-const SAMPLE_COUNT_METRICS: [&str; 3] = ["stop_time_fraction", "airborne_fraction", "valve_saturated_fraction"];
+const SAMPLE_COUNT_METRICS: [&str; 3] = [
+    "stop_time_fraction",
+    "airborne_fraction",
+    "valve_saturated_fraction",
+];
 
 #[test]
 fn paper_sweep_runs_and_f32_agrees_with_f64() {
@@ -46,13 +71,24 @@ fn paper_sweep_runs_and_f32_agrees_with_f64() {
     let (a, b) = (tmp(&dir, "f32.arrow"), tmp(&dir, "f64.arrow"));
     let s = study("paper_csky_sweep.toml");
     run_ok(&["run", &s, "-o", a.to_str().unwrap(), "--backend", "cpu"]);
-    run_ok(&["run", &s, "-o", b.to_str().unwrap(), "--backend", "cpu", "--precision", "f64"]);
+    run_ok(&[
+        "run",
+        &s,
+        "-o",
+        b.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--precision",
+        "f64",
+    ]);
     let (ta, tb) = (table(&a), table(&b));
     assert_eq!(ta.num_rows(), 31 * 6);
     // One row per (Csky, speed).
     let csky = f64_col(&ta, "control.csky_ns_per_m");
     let speed = f64_col(&ta, "speed_kmh");
-    let mut pairs: Vec<(i64, i64)> = (0..ta.num_rows()).map(|i| (csky.value(i) as i64, speed.value(i) as i64)).collect();
+    let mut pairs: Vec<(i64, i64)> = (0..ta.num_rows())
+        .map(|i| (csky.value(i) as i64, speed.value(i) as i64))
+        .collect();
     pairs.sort();
     pairs.dedup();
     assert_eq!(pairs.len(), 186);
@@ -60,7 +96,13 @@ fn paper_sweep_runs_and_f32_agrees_with_f64() {
     assert_eq!(pairs.last(), Some(&(30000, 60)));
     let status = str_col(&ta, "status");
     assert!((0..ta.num_rows()).all(|i| status.value(i) == "ok"));
-    let steps = ta.column_by_name("steps").unwrap().as_any().downcast_ref::<UInt32Array>().unwrap().clone();
+    let steps = ta
+        .column_by_name("steps")
+        .unwrap()
+        .as_any()
+        .downcast_ref::<UInt32Array>()
+        .unwrap()
+        .clone();
     for name in hydrogas::metrics::FLOAT_METRICS {
         let (x, y) = (f64_col(&ta, name), f64_col(&tb, name));
         assert_eq!(x.null_count(), 0, "{name} has nulls in ok rows");
@@ -87,12 +129,24 @@ fn output_bytes_do_not_depend_on_threads_or_batches() {
     let dir = tempfile::tempdir().unwrap();
     let s = study("passive_vs_semiactive.toml");
     let mut files = Vec::new();
-    for (i, extra) in [vec!["--threads", "1"], vec!["--threads", "2"], vec!["--threads", "2", "--batch-runs", "5"]]
-        .iter()
-        .enumerate()
+    for (i, extra) in [
+        vec!["--threads", "1"],
+        vec!["--threads", "2"],
+        vec!["--threads", "2", "--batch-runs", "5"],
+    ]
+    .iter()
+    .enumerate()
     {
         let out = tmp(&dir, &format!("{i}.arrow"));
-        let mut args = vec!["run", &s, "-o", out.to_str().unwrap(), "--backend", "cpu", "-q"];
+        let mut args = vec![
+            "run",
+            &s,
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "-q",
+        ];
         args.extend(extra.iter());
         let args: Vec<&str> = args.iter().map(|x| &**x).collect();
         run_ok(&args);
@@ -108,18 +162,31 @@ fn output_bytes_do_not_depend_on_threads_or_batches() {
 fn skyhook_beats_the_passive_unit_on_rms_acceleration() {
     let dir = tempfile::tempdir().unwrap();
     let out = tmp(&dir, "pvs.arrow");
-    run_ok(&["run", &study("passive_vs_semiactive.toml"), "-o", out.to_str().unwrap(), "-q"]);
+    run_ok(&[
+        "run",
+        &study("passive_vs_semiactive.toml"),
+        "-o",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
     let t = table(&out);
     let variant = str_col(&t, "variant");
     let speed = f64_col(&t, "speed_kmh");
     let rms = f64_col(&t, "accel_rms_mps2");
     let at = |v: &str, s: f64| {
-        (0..t.num_rows()).find(|&i| variant.value(i) == v && speed.value(i) == s).map(|i| rms.value(i)).unwrap()
+        (0..t.num_rows())
+            .find(|&i| variant.value(i) == v && speed.value(i) == s)
+            .map(|i| rms.value(i))
+            .unwrap()
     };
     for s in [10.0, 20.0, 30.0, 40.0, 50.0, 60.0] {
         let passive = at("passive", s);
         for v in ["skyhook-pid-valve", "skyhook-ideal-valve"] {
-            assert!(at(v, s) < passive, "{v} at {s} km/h: {} vs passive {passive}", at(v, s));
+            assert!(
+                at(v, s) < passive,
+                "{v} at {s} km/h: {} vs passive {passive}",
+                at(v, s)
+            );
         }
     }
 }
@@ -144,7 +211,10 @@ fn expect_input_error(args: &[&str], needles: &[&str]) {
 #[test]
 fn misspelt_key_exits_2_naming_file_and_key() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write_study(&dir, &format!("{MINIMAL}[vehicle]\nsprung_mas_kg = 4100.0\n"));
+    let p = write_study(
+        &dir,
+        &format!("{MINIMAL}[vehicle]\nsprung_mas_kg = 4100.0\n"),
+    );
     let ps = p.to_str().unwrap();
     expect_input_error(&["check", ps], &[ps, "sprung_mas_kg", "expected", "line 8"]);
 }
@@ -152,10 +222,16 @@ fn misspelt_key_exits_2_naming_file_and_key() {
 #[test]
 fn negative_mass_exits_2() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write_study(&dir, &format!("{MINIMAL}[vehicle]\nsprung_mass_kg = -4100.0\n"));
+    let p = write_study(
+        &dir,
+        &format!("{MINIMAL}[vehicle]\nsprung_mass_kg = -4100.0\n"),
+    );
     let ps = p.to_str().unwrap();
     let o = tmp(&dir, "o.arrow");
-    expect_input_error(&["run", ps, "-o", o.to_str().unwrap()], &[ps, "vehicle.sprung_mass_kg", "expected a positive mass"]);
+    expect_input_error(
+        &["run", ps, "-o", o.to_str().unwrap()],
+        &[ps, "vehicle.sprung_mass_kg", "expected a positive mass"],
+    );
     assert!(!o.exists());
 }
 
@@ -164,12 +240,18 @@ fn dt_above_the_stability_bound_exits_2() {
     let dir = tempfile::tempdir().unwrap();
     let p = write_study(&dir, &format!("{MINIMAL}[simulation]\ndt_s = 0.05\n"));
     let ps = p.to_str().unwrap();
-    expect_input_error(&["check", ps], &[ps, "simulation.dt_s", "expected a step of at most"]);
+    expect_input_error(
+        &["check", ps],
+        &[ps, "simulation.dt_s", "expected a step of at most"],
+    );
 }
 
 #[test]
 fn missing_study_exits_2() {
-    expect_input_error(&["check", "no/such/study.toml"], &["no/such/study.toml", "cannot read"]);
+    expect_input_error(
+        &["check", "no/such/study.toml"],
+        &["no/such/study.toml", "cannot read"],
+    );
 }
 
 #[test]
@@ -177,13 +259,19 @@ fn unwritable_output_exits_2() {
     let dir = tempfile::tempdir().unwrap();
     let p = write_study(&dir, MINIMAL);
     let o = "/nonexistent-dir/out.arrow";
-    expect_input_error(&["run", p.to_str().unwrap(), "-o", o], &[o, "-o", "expected a writable path"]);
+    expect_input_error(
+        &["run", p.to_str().unwrap(), "-o", o],
+        &[o, "-o", "expected a writable path"],
+    );
 }
 
 #[test]
 fn unknown_sweep_path_exits_2() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write_study(&dir, &format!("{MINIMAL}[sweep]\n\"control.csky\" = [1.0, 2.0]\n"));
+    let p = write_study(
+        &dir,
+        &format!("{MINIMAL}[sweep]\n\"control.csky\" = [1.0, 2.0]\n"),
+    );
     let ps = p.to_str().unwrap();
     expect_input_error(&["check", ps], &[ps, "control.csky", "not a parameter"]);
 }
@@ -198,7 +286,9 @@ fn failed_designs_keep_their_rows_with_a_status() {
     let o = tmp(&dir, "o.arrow");
     run_ok(&["run", p.to_str().unwrap(), "-o", o.to_str().unwrap(), "-q"]);
     let t = table(&o);
-    let status: Vec<String> = (0..t.num_rows()).map(|i| str_col(&t, "status").value(i).to_string()).collect();
+    let status: Vec<String> = (0..t.num_rows())
+        .map(|i| str_col(&t, "status").value(i).to_string())
+        .collect();
     assert_eq!(status, ["invalid", "no_equilibrium", "invalid", "ok"]);
     let rms = f64_col(&t, "accel_rms_mps2");
     assert!(rms.is_null(0) && rms.is_null(1) && rms.is_null(2) && rms.is_valid(3));
@@ -218,16 +308,33 @@ fn check_prints_the_plan() {
 fn characteristics_writes_the_curves_and_the_table() {
     let dir = tempfile::tempdir().unwrap();
     let o = tmp(&dir, "ch.arrow");
-    let out = hydrogas(&["characteristics", &study("paper_csky_sweep.toml"), "-o", o.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = hydrogas(&[
+        "characteristics",
+        &study("paper_csky_sweep.toml"),
+        "-o",
+        o.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
-    for needle in ["critical damping", "body natural frequency", "relief cracks", "20 000"] {
+    for needle in [
+        "critical damping",
+        "body natural frequency",
+        "relief cracks",
+        "20 000",
+    ] {
         assert!(text.contains(needle), "missing {needle}: {text}");
     }
     let t = table(&o);
     let curve = str_col(&t, "curve");
     for c in ["force_deflection", "pressure_flow", "rig"] {
-        assert!((0..t.num_rows()).any(|i| curve.value(i) == c), "no {c} curve");
+        assert!(
+            (0..t.num_rows()).any(|i| curve.value(i) == c),
+            "no {c} curve"
+        );
     }
 }
 
@@ -236,7 +343,14 @@ fn gpu_backend_without_an_engine_fails_with_exit_1() {
     let dir = tempfile::tempdir().unwrap();
     let p = write_study(&dir, MINIMAL);
     let o = tmp(&dir, "o.arrow");
-    let out = hydrogas(&["run", p.to_str().unwrap(), "-o", o.to_str().unwrap(), "--backend", "gpu"]);
+    let out = hydrogas(&[
+        "run",
+        p.to_str().unwrap(),
+        "-o",
+        o.to_str().unwrap(),
+        "--backend",
+        "gpu",
+    ]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--backend cpu"));
 }

@@ -219,7 +219,19 @@ fn friction_is_smooth_coulomb() {
 #[test]
 fn non_monotonic_geometry_is_rejected() {
     // A crank phase that passes the slider-crank's dead centre inside the travel.
-    let s = Suspension { crank_phase_rad: -0.3, ..Default::default() };
+    let s = Suspension {
+        crank_phase_rad: -0.3,
+        ..Default::default()
+    };
     let e = validate_geometry(&s).unwrap_err();
     assert_eq!(e.key, "suspension.crank_phase_rad");
+}
+
+#[test]
+fn default_linkage_is_progressive() {
+    // The motion ratio grows from rebound to bump, stiffening the unit towards full bump.
+    let (_, p) = unit();
+    let r0 = kinematics(&p, 0.0).motion_ratio;
+    let r1 = kinematics(&p, p.travel_max_m).motion_ratio;
+    assert!(r1 > 2.0 * r0, "R(0) = {r0}, R(δ_max) = {r1}");
 }

@@ -18,11 +18,24 @@ fn static_force_balance_to_1e9() {
 
 #[test]
 fn vehicle_stays_at_rest_on_a_flat_road() {
-    let m = Model { terrain: Terrain::Flat { length_m: 50.0 }, ..Default::default() };
+    let m = Model {
+        terrain: Terrain::Flat { length_m: 50.0 },
+        ..Default::default()
+    };
     let p = QuarterCarParams::<f64>::new(&m).unwrap();
     let prof = m.terrain.profile::<f64>(0.02);
-    let (end, metrics) =
-        simulate_quarter_car(&p, &Road { z_m: &prof.z_m, spacing_m: 0.02, speed_mps: 10.0 }, 5e-4, 4000, 0, |_, _, _, _| {});
+    let (end, metrics) = simulate_quarter_car(
+        &p,
+        &Road {
+            z_m: &prof.z_m,
+            spacing_m: 0.02,
+            speed_mps: 10.0,
+        },
+        5e-4,
+        4000,
+        0,
+        |_, _, _, _| {},
+    );
     assert_eq!(end, RunEnd::Ok);
     assert!(
         metrics.accel_peak_mps2 < 1e-8,
@@ -112,22 +125,19 @@ fn linear_limit_matches_analytic_transmissibility() {
         let from = steps - 10 * period_steps;
         let (mut s, mut c) = (0.0f64, 0.0f64);
         let mut min_contact = f64::MAX;
-        let road = Road { z_m: &prof.z_m, spacing_m: spacing, speed_mps: speed };
-        let (end, _) = simulate_quarter_car(
-            &p,
-            &road,
-            dt,
-            steps,
-            0,
-            |k, x, out, _| {
-                if k >= from {
-                    let ph = 2.0 * PI * f_hz * k as f64 * dt;
-                    s += x.hull_z_m * ph.sin();
-                    c += x.hull_z_m * ph.cos();
-                    min_contact = min_contact.min(out.contact_force_n);
-                }
-            },
-        );
+        let road = Road {
+            z_m: &prof.z_m,
+            spacing_m: spacing,
+            speed_mps: speed,
+        };
+        let (end, _) = simulate_quarter_car(&p, &road, dt, steps, 0, |k, x, out, _| {
+            if k >= from {
+                let ph = 2.0 * PI * f_hz * k as f64 * dt;
+                s += x.hull_z_m * ph.sin();
+                c += x.hull_z_m * ph.cos();
+                min_contact = min_contact.min(out.contact_force_n);
+            }
+        });
         assert_eq!(end, RunEnd::Ok);
         assert!(
             min_contact > 0.0,
@@ -156,7 +166,19 @@ fn free_response(m: &Model, dt: f64, t_s: f64) -> QuarterCarState<f64> {
     };
     let steps = (t_s / dt).round() as u32;
     for k in 0..steps {
-        x = quarter_car_rk4_step(&p, &x, &Road { z_m: &flat, spacing_m: 1.0, speed_mps: 0.0 }, k, dt, 0.5).0;
+        x = quarter_car_rk4_step(
+            &p,
+            &x,
+            &Road {
+                z_m: &flat,
+                spacing_m: 1.0,
+                speed_mps: 0.0,
+            },
+            k,
+            dt,
+            0.5,
+        )
+        .0;
     }
     x
 }
@@ -229,7 +251,19 @@ fn undamped_free_vibration_conserves_energy() {
             .body_frequency_hz;
     let mut worst: f64 = 0.0;
     for k in 0..(periods / dt) as u32 {
-        x = quarter_car_rk4_step(&p, &x, &Road { z_m: &flat, spacing_m: 1.0, speed_mps: 0.0 }, k, dt, 0.5).0;
+        x = quarter_car_rk4_step(
+            &p,
+            &x,
+            &Road {
+                z_m: &flat,
+                spacing_m: 1.0,
+                speed_mps: 0.0,
+            },
+            k,
+            dt,
+            0.5,
+        )
+        .0;
         let d = p.static_travel_m + x.wheel_z_m - x.hull_z_m;
         assert!(d > 0.0 && d < p.hsu.travel_max_m, "stops must stay free");
         worst = worst.max(((energy(&m, &p, &x) - e_static) / e0 - 1.0).abs());

@@ -67,7 +67,11 @@ pub fn run_one<R: Real>(plan: &Plan, prepared: &Prepared<R>, run_id: u64) -> Run
     let profile = &prepared.profiles[ix.terrain_id as usize];
     let (end, metrics) = simulate_quarter_car(
         params,
-        &Road { z_m: &profile.z_m, spacing_m: profile.spacing_m, speed_mps: R::from_f64(speed_kmh / 3.6) },
+        &Road {
+            z_m: &profile.z_m,
+            spacing_m: profile.spacing_m,
+            speed_mps: R::from_f64(speed_kmh / 3.6),
+        },
         R::from_f64(dt_s),
         steps,
         metrics_from_step,

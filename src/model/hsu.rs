@@ -375,7 +375,10 @@ pub fn validate_geometry(s: &Suspension) -> Result<(), crate::study::spec::Range
             );
         }
         let kin = kinematics(&p, travel_m);
-        if kin.piston_compression_m.is_nan() || kin.piston_compression_m <= previous_m || kin.motion_ratio <= 0.0 {
+        if kin.piston_compression_m.is_nan()
+            || kin.piston_compression_m <= previous_m
+            || kin.motion_ratio <= 0.0
+        {
             return err(
                 "suspension.crank_phase_rad",
                 "a slider-crank whose piston compression rises monotonically over the travel",

@@ -312,8 +312,7 @@ pub fn simulate_quarter_car<R: Real>(
         if !p.valve_is_state {
             x.valve_opening = ctrl.u_cmd;
         }
-        let (next, out) =
-            quarter_car_rk4_step(p, &x, road, step, dt_s, ctrl.u_cmd);
+        let (next, out) = quarter_car_rk4_step(p, &x, road, step, dt_s, ctrl.u_cmd);
         observe(step, &x, &out, ctrl.u_cmd);
         if step >= metrics_from_step {
             acc.sample(

@@ -151,11 +151,11 @@ impl Default for Suspension {
             crank_phase_rad: 0.9,
             rod_length_m: 0.45,
             piston_offset_m: 0.0,
-            // 140 mm bore: the static pressure lands near 11 MPa, inside the 5–25 MPa of
+            // 140 mm bore: the static pressure lands at 10.4 MPa, inside the 5–25 MPa of
             // production hydro-gas units.
             piston_area_m2: std::f64::consts::PI * 0.07 * 0.07,
             // Gas volume sized so full bump leaves 22 % of V_0; precharge so the static wheel
-            // load of 4100 g sits at about 42 % of the travel.
+            // load of 4100 g sits at 43 % of the travel (0.214 m).
             precharge_pa: 7.0e6,
             gas_volume_m3: 2.47e-3,
             // Near-adiabatic compression of nitrogen at ride frequencies.
