@@ -153,11 +153,33 @@ fn linear_limit_matches_analytic_transmissibility() {
     }
 }
 
+/// One RK4 step on a flat road with the valve at 0.5.
+fn flat_road_step(
+    p: &QuarterCarParams<f64>,
+    x: &QuarterCarState<f64>,
+    k: u32,
+    dt: f64,
+) -> QuarterCarState<f64> {
+    let flat = [0.0; 8];
+    quarter_car_rk4_step(
+        p,
+        x,
+        &Road {
+            z_m: &flat,
+            spacing_m: 1.0,
+            speed_mps: 0.0,
+        },
+        k,
+        dt,
+        0.5,
+    )
+    .0
+}
+
 /// A smooth configuration: gas spring, linear damper, contact kept, flat road, released from a
 /// displaced state; returns the state after `t_s`.
 fn free_response(m: &Model, dt: f64, t_s: f64) -> QuarterCarState<f64> {
     let p = QuarterCarParams::<f64>::new(m).unwrap();
-    let flat = vec![0.0; 8];
     let mut x = QuarterCarState {
         hull_z_m: 0.04,
         wheel_z_m: -0.005,
@@ -166,19 +188,7 @@ fn free_response(m: &Model, dt: f64, t_s: f64) -> QuarterCarState<f64> {
     };
     let steps = (t_s / dt).round() as u32;
     for k in 0..steps {
-        x = quarter_car_rk4_step(
-            &p,
-            &x,
-            &Road {
-                z_m: &flat,
-                spacing_m: 1.0,
-                speed_mps: 0.0,
-            },
-            k,
-            dt,
-            0.5,
-        )
-        .0;
+        x = flat_road_step(&p, &x, k, dt);
     }
     x
 }
@@ -228,7 +238,6 @@ fn undamped_free_vibration_conserves_energy() {
     m.suspension.damper.linear_ns_per_m = 0.0;
     m.vehicle.contact_damping_ns_per_m = 0.0;
     let p = QuarterCarParams::<f64>::new(&m).unwrap();
-    let flat = vec![0.0; 8];
     let mut x = QuarterCarState {
         hull_z_m: 0.05,
         valve_opening: 0.5,
@@ -251,19 +260,7 @@ fn undamped_free_vibration_conserves_energy() {
             .body_frequency_hz;
     let mut worst: f64 = 0.0;
     for k in 0..(periods / dt) as u32 {
-        x = quarter_car_rk4_step(
-            &p,
-            &x,
-            &Road {
-                z_m: &flat,
-                spacing_m: 1.0,
-                speed_mps: 0.0,
-            },
-            k,
-            dt,
-            0.5,
-        )
-        .0;
+        x = flat_road_step(&p, &x, k, dt);
         let d = p.static_travel_m + x.wheel_z_m - x.hull_z_m;
         assert!(d > 0.0 && d < p.hsu.travel_max_m, "stops must stay free");
         worst = worst.max(((energy(&m, &p, &x) - e_static) / e0 - 1.0).abs());

@@ -68,28 +68,18 @@ impl Terrain {
                 waves,
                 lead_in_m,
                 ..
-            } => {
-                let s = x_m - lead_in_m;
-                if s <= 0.0 || s >= wavelength_m * waves as f64 {
-                    0.0
-                } else {
-                    amplitude_m * (2.0 * PI * s / wavelength_m).sin()
-                }
-            }
+            } => periodic(x_m - lead_in_m, wavelength_m, waves, |ph| {
+                amplitude_m * ph.sin()
+            }),
             Terrain::Haversine {
                 wavelength_m,
                 height_m,
                 waves,
                 lead_in_m,
                 ..
-            } => {
-                let s = x_m - lead_in_m;
-                if s <= 0.0 || s >= wavelength_m * waves as f64 {
-                    0.0
-                } else {
-                    0.5 * height_m * (1.0 - (2.0 * PI * s / wavelength_m).cos())
-                }
-            }
+            } => periodic(x_m - lead_in_m, wavelength_m, waves, |ph| {
+                0.5 * height_m * (1.0 - ph.cos())
+            }),
             Terrain::HalfSineBump {
                 length_m,
                 height_m,
@@ -151,6 +141,15 @@ impl Terrain {
                 .map(|i| R::from_f64(self.elevation_m(i as f64 * spacing_m)))
                 .collect(),
         }
+    }
+}
+
+/// `shape(2π s/λ)` over `waves` periods starting at s = 0, flat (0) outside them.
+fn periodic(s: f64, wavelength_m: f64, waves: u32, shape: impl Fn(f64) -> f64) -> f64 {
+    if s <= 0.0 || s >= wavelength_m * waves as f64 {
+        0.0
+    } else {
+        shape(2.0 * PI * s / wavelength_m)
     }
 }
 
