@@ -152,7 +152,7 @@ fn pid_valve_drives_the_force_error_to_zero() {
         (f / target - 1.0).abs() < 1e-3,
         "force {f} vs target {target}"
     );
-    assert!(!st.saturated);
+    assert_eq!(st.saturated, 0);
 }
 
 #[test]
@@ -177,7 +177,7 @@ fn pid_integral_does_not_wind_up_when_saturated() {
         integrals.push(st.integral_s);
     }
     assert_eq!(st.u_cmd, 0.0);
-    assert!(st.saturated);
+    assert_eq!(st.saturated, 1);
     assert_eq!(
         integrals[1000], integrals[1999],
         "integral kept growing while saturated"

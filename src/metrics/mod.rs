@@ -20,7 +20,8 @@ pub struct Sample<R> {
     pub valve_saturated: bool,
 }
 
-/// Running sums, extrema and counters of one run.
+/// Running sums, extrema and counters of one run (the shaders' `Accumulator`).
+#[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Accumulator<R> {
     samples: u32,
@@ -31,7 +32,7 @@ pub struct Accumulator<R> {
     travel_sq: KahanSum<R>,
     stop_contacts: u32,
     stop_samples: u32,
-    in_contact: bool,
+    in_contact: u32,
     contact_dev_sq: KahanSum<R>,
     airborne_samples: u32,
     power: KahanSum<R>,
@@ -53,11 +54,11 @@ impl<R: Real> Accumulator<R> {
             .add(s.travel_from_static_m * s.travel_from_static_m);
         if s.stop_contact {
             self.stop_samples += 1;
-            if !self.in_contact {
+            if self.in_contact == 0 {
                 self.stop_contacts += 1;
             }
         }
-        self.in_contact = s.stop_contact;
+        self.in_contact = s.stop_contact as u32;
         let dev = s.contact_force_n - static_contact_force_n;
         self.contact_dev_sq.add(dev * dev);
         if s.contact_force_n <= R::ZERO {

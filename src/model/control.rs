@@ -6,11 +6,25 @@ use crate::model::hsu::{damper_force_n, kinematics, valve_opening_for_force, Hsu
 use crate::real::Real;
 use crate::study::spec::{Actuator, Control, Law};
 
-/// Controller parameters in the engine's precision.
+/// Control laws as the u32 codes the parameter structs carry (shared with the shaders).
+pub const LAW_PASSIVE: u32 = Law::Passive as u32;
+pub const LAW_SKYHOOK_ON_OFF: u32 = Law::SkyhookOnOff as u32;
+pub const LAW_SKYHOOK_CONTINUOUS: u32 = Law::SkyhookContinuous as u32;
+pub const LAW_GROUNDHOOK: u32 = Law::Groundhook as u32;
+pub const LAW_HYBRID: u32 = Law::Hybrid as u32;
+pub const LAW_ADD: u32 = Law::Add as u32;
+pub const LAW_SH_ADD: u32 = Law::ShAdd as u32;
+pub const ACTUATOR_IDEAL: u32 = Actuator::Ideal as u32;
+pub const ACTUATOR_PID_VALVE: u32 = Actuator::PidValve as u32;
+
+/// Controller parameters in the engine's precision, laid out as the shaders' `ControlParams`.
+#[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct ControlParams<R> {
-    pub law: Law,
-    pub actuator: Actuator,
+    /// One of the `LAW_*` codes.
+    pub law: u32,
+    /// One of the `ACTUATOR_*` codes.
+    pub actuator: u32,
     pub u_passive: R,
     pub csky_ns_per_m: R,
     pub cground_ns_per_m: R,
@@ -34,8 +48,8 @@ impl<R: Real> ControlParams<R> {
         let f = R::from_f64;
         let steps = ((1.0 / (c.pid.sample_rate_hz * dt_s)).round() as u32).max(1);
         ControlParams {
-            law: c.law,
-            actuator: c.actuator,
+            law: c.law as u32,
+            actuator: c.actuator as u32,
             u_passive: f(c.u_passive),
             csky_ns_per_m: f(c.csky_ns_per_m),
             cground_ns_per_m: f(c.cground_ns_per_m),
@@ -89,31 +103,31 @@ pub fn groundhook_coefficient<R: Real>(c: &ControlParams<R>, v_u: R, v_rel: R) -
 pub fn desired_damping_ns_per_m<R: Real>(c: &ControlParams<R>, v_s: R, v_u: R, a_s: R) -> R {
     let v_rel = v_s - v_u;
     match c.law {
-        Law::Passive => R::ZERO,
-        Law::SkyhookOnOff => {
+        LAW_PASSIVE => R::ZERO,
+        LAW_SKYHOOK_ON_OFF => {
             if v_s * v_rel > R::ZERO {
                 skyhook_coefficient(c, v_s, v_rel)
             } else {
                 c.c_min_ns_per_m
             }
         }
-        Law::SkyhookContinuous => {
+        LAW_SKYHOOK_CONTINUOUS => {
             skyhook_coefficient(c, v_s, v_rel).clamp(c.c_min_ns_per_m, c.c_max_ns_per_m)
         }
-        Law::Groundhook => {
+        LAW_GROUNDHOOK => {
             groundhook_coefficient(c, v_u, v_rel).clamp(c.c_min_ns_per_m, c.c_max_ns_per_m)
         }
-        Law::Hybrid => (c.hybrid_alpha * skyhook_coefficient(c, v_s, v_rel)
+        LAW_HYBRID => (c.hybrid_alpha * skyhook_coefficient(c, v_s, v_rel)
             + (R::ONE - c.hybrid_alpha) * groundhook_coefficient(c, v_u, v_rel))
         .clamp(c.c_min_ns_per_m, c.c_max_ns_per_m),
-        Law::Add => {
+        LAW_ADD => {
             if a_s * v_rel > R::ZERO {
                 c.c_max_ns_per_m
             } else {
                 c.c_min_ns_per_m
             }
         }
-        Law::ShAdd => {
+        _ => {
             let alpha = c.sh_add_crossover_rad_per_s;
             let switch = if a_s * a_s <= alpha * alpha * v_s * v_s {
                 v_s * v_rel
@@ -129,7 +143,8 @@ pub fn desired_damping_ns_per_m<R: Real>(c: &ControlParams<R>, v_s: R, v_u: R, a
     }
 }
 
-/// Controller memory carried from step to step.
+/// Controller memory carried from step to step (the shaders' `ControllerState`).
+#[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ControllerState<R> {
     /// Opening held for this step (ideal actuator, passive) or the commanded opening (PID).
@@ -138,8 +153,8 @@ pub struct ControllerState<R> {
     pub integral_s: R,
     /// Error at the previous PID sample.
     pub error_prev: R,
-    /// Whether the last command was clipped at 0 or 1.
-    pub saturated: bool,
+    /// 1 when the last command was clipped at 0 or 1.
+    pub saturated: u32,
 }
 
 /// One controller update at a step (the valve opening for `ideal`/`passive`, or the PID's
@@ -162,9 +177,9 @@ pub fn control_update<R: Real>(
     v_u: R,
     a_s: R,
 ) {
-    if c.law == Law::Passive {
+    if c.law == LAW_PASSIVE {
         state.u_cmd = c.u_passive;
-        state.saturated = c.u_passive <= R::ZERO || c.u_passive >= R::ONE;
+        state.saturated = (c.u_passive <= R::ZERO || c.u_passive >= R::ONE) as u32;
         return;
     }
     let v_rel = v_s - v_u;
@@ -172,13 +187,13 @@ pub fn control_update<R: Real>(
     let force_des_n = desired_damping_ns_per_m(c, v_s, v_u, a_s) * v_rel.abs();
     let kin = kinematics(hsu, travel_m);
     match c.actuator {
-        Actuator::Ideal => {
+        ACTUATOR_IDEAL => {
             let flow_m3ps = hsu.piston_area_m2 * kin.motion_ratio * travel_rate_mps;
             let (u, u_raw) = valve_opening_for_force(hsu, flow_m3ps, kin.motion_ratio, force_des_n);
             state.u_cmd = u;
-            state.saturated = u_raw <= R::ZERO || u_raw >= R::ONE;
+            state.saturated = (u_raw <= R::ZERO || u_raw >= R::ONE) as u32;
         }
-        Actuator::PidValve => {
+        _ => {
             if step % c.pid_sample_steps != 0 {
                 return;
             }
@@ -198,7 +213,7 @@ pub fn control_update<R: Real>(
             }
             state.error_prev = error;
             state.u_cmd = u_raw.clamp(R::ZERO, R::ONE);
-            state.saturated = u_raw <= R::ZERO || u_raw >= R::ONE;
+            state.saturated = (u_raw <= R::ZERO || u_raw >= R::ONE) as u32;
         }
     }
 }

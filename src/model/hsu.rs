@@ -22,13 +22,19 @@ pub fn series_conductance<R: Real>(g_a: R, g_b: R) -> R {
 }
 
 /// The unit's parameters in the engine's precision, with derived constants precomputed in f64.
+/// Laid out as the shaders' `HsuParams` (`shaders/hsu.wgsl`): 4-byte fields only, flags as u32.
+#[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct HsuParams<R> {
-    pub spring_is_gas: bool,
-    pub damper_is_linear: bool,
+    /// 1: the gas unit; 0: the linear test spring.
+    pub spring_is_gas: u32,
+    /// 1: the linear test dashpot; 0: the conductance network.
+    pub damper_is_linear: u32,
     pub arm_length_m: R,
     pub sin_arm_rebound: R,
-    pub crank_phase_rad: R,
+    /// cos β and sin β of the crank phase.
+    pub cos_crank_phase: R,
+    pub sin_crank_phase: R,
     pub crank_radius_m: R,
     pub rod_length_m: R,
     pub piston_offset_m: R,
@@ -79,11 +85,12 @@ impl<R: Real> HsuParams<R> {
                 - (s.crank_radius_m * phi_r.sin() - s.piston_offset_m).powi(2))
             .sqrt();
         HsuParams {
-            spring_is_gas: s.spring == SpringKind::Gas,
-            damper_is_linear: d.model == DamperKind::Linear,
+            spring_is_gas: (s.spring == SpringKind::Gas) as u32,
+            damper_is_linear: (d.model == DamperKind::Linear) as u32,
             arm_length_m: f(s.arm_length_m),
             sin_arm_rebound: f(s.arm_angle_rebound_rad.sin()),
-            crank_phase_rad: f(s.crank_phase_rad),
+            cos_crank_phase: f(s.crank_phase_rad.cos()),
+            sin_crank_phase: f(s.crank_phase_rad.sin()),
             crank_radius_m: f(s.crank_radius_m),
             rod_length_m: f(s.rod_length_m),
             piston_offset_m: f(s.piston_offset_m),
@@ -118,19 +125,15 @@ impl<R: Real> HsuParams<R> {
     }
 }
 
-/// Slider-crank piston position s(φ) = r cos φ + sqrt(l² − (r sin φ − e)²) (paper Eq. 1–3).
+/// Slider-crank piston position s(φ) = r cos φ + sqrt(l² − (r sin φ − e)²) (paper Eq. 1–3) and
+/// its slope ds/dφ = −r sin φ − (r sin φ − e) r cos φ / sqrt(l² − (r sin φ − e)²), from sin φ, cos φ.
 #[inline(always)]
-pub fn piston_position_m<R: Real>(p: &HsuParams<R>, phi: R) -> R {
-    let h = p.crank_radius_m * phi.sin() - p.piston_offset_m;
-    p.crank_radius_m * phi.cos() + (p.rod_length_m * p.rod_length_m - h * h).sqrt()
-}
-
-/// ds/dφ = −r sin φ − (r sin φ − e) r cos φ / sqrt(l² − (r sin φ − e)²).
-#[inline(always)]
-pub fn piston_position_slope_m<R: Real>(p: &HsuParams<R>, phi: R) -> R {
-    let h = p.crank_radius_m * phi.sin() - p.piston_offset_m;
-    -p.crank_radius_m * phi.sin()
-        - h * p.crank_radius_m * phi.cos() / (p.rod_length_m * p.rod_length_m - h * h).sqrt()
+pub fn piston_position_m<R: Real>(p: &HsuParams<R>, sin_phi: R, cos_phi: R) -> (R, R) {
+    let h = p.crank_radius_m * sin_phi - p.piston_offset_m;
+    let root = (p.rod_length_m * p.rod_length_m - h * h).sqrt();
+    let position_m = p.crank_radius_m * cos_phi + root;
+    let slope_m = -p.crank_radius_m * sin_phi - h * p.crank_radius_m * cos_phi / root;
+    (position_m, slope_m)
 }
 
 /// Piston compression and motion ratio at a wheel travel.
@@ -142,17 +145,21 @@ pub struct Kinematics<R> {
     pub motion_ratio: R,
 }
 
-/// Kinematics at travel δ: θ = asin(δ/L_a + sin θ_r), φ = θ + β. Beyond [0, δ_max] (on a stop)
-/// the piston is extrapolated linearly with the end motion ratio, so forces stay continuous.
+/// Kinematics at travel δ: sin θ = δ/L_a + sin θ_r, cos θ = sqrt(1 − sin²θ) (|θ| < π/2), and
+/// φ = θ + β by the angle-sum identities, so no trigonometric call is needed. Beyond [0, δ_max]
+/// (on a stop) the piston is extrapolated linearly with the end motion ratio, so forces stay
+/// continuous.
 #[inline(always)]
 pub fn kinematics<R: Real>(p: &HsuParams<R>, travel_m: R) -> Kinematics<R> {
     let travel_in = travel_m.clamp(R::ZERO, p.travel_max_m);
     let sin_theta = (travel_in / p.arm_length_m + p.sin_arm_rebound).clamp(-R::ONE, R::ONE);
-    let theta = sin_theta.asin();
-    let phi = theta + p.crank_phase_rad;
-    let motion_ratio = -piston_position_slope_m(p, phi) / (p.arm_length_m * theta.cos());
-    let piston_compression_m = p.piston_position_rebound_m - piston_position_m(p, phi)
-        + motion_ratio * (travel_m - travel_in);
+    let cos_theta = (R::ONE - sin_theta * sin_theta).sqrt();
+    let sin_phi = sin_theta * p.cos_crank_phase + cos_theta * p.sin_crank_phase;
+    let cos_phi = cos_theta * p.cos_crank_phase - sin_theta * p.sin_crank_phase;
+    let (position_m, slope_m) = piston_position_m(p, sin_phi, cos_phi);
+    let motion_ratio = -slope_m / (p.arm_length_m * cos_theta);
+    let piston_compression_m =
+        p.piston_position_rebound_m - position_m + motion_ratio * (travel_m - travel_in);
     Kinematics {
         piston_compression_m,
         motion_ratio,
@@ -163,14 +170,14 @@ pub fn kinematics<R: Real>(p: &HsuParams<R>, travel_m: R) -> Kinematics<R> {
 #[inline(always)]
 pub fn gas_pressure_pa<R: Real>(p: &HsuParams<R>, piston_compression_m: R) -> R {
     let volume_m3 = p.gas_volume_m3 - p.piston_area_m2 * piston_compression_m;
-    p.precharge_pa * (p.gas_volume_m3 / volume_m3).powf(p.polytropic_index)
+    p.precharge_pa * (p.gas_volume_m3 / volume_m3).model_pow(p.polytropic_index)
 }
 
 /// Spring force at the wheel: (p − p_atm) A_p R for the gas unit (virtual work), or k δ for the
 /// linear test spring (free at full rebound). Returns (force N, gas pressure Pa).
 #[inline(always)]
 pub fn spring_force_n<R: Real>(p: &HsuParams<R>, travel_m: R, kin: &Kinematics<R>) -> (R, R) {
-    if p.spring_is_gas {
+    if p.spring_is_gas != 0 {
         let pressure_pa = gas_pressure_pa(p, kin.piston_compression_m);
         (
             (pressure_pa - p.ambient_pressure_pa) * p.piston_area_m2 * kin.motion_ratio,
@@ -244,7 +251,7 @@ pub fn damper_force_n<R: Real>(
     kin: &Kinematics<R>,
     valve_opening: R,
 ) -> (R, R) {
-    if p.damper_is_linear {
+    if p.damper_is_linear != 0 {
         return (p.linear_damping_ns_per_m * travel_rate_mps, R::ZERO);
     }
     let flow_m3ps = p.piston_area_m2 * kin.motion_ratio * travel_rate_mps;
@@ -280,7 +287,7 @@ pub fn stop_force_n<R: Real>(p: &HsuParams<R>, travel_m: R, travel_rate_mps: R) 
 /// Seal friction F_c tanh(δ̇ / v_ε), a smooth Coulomb law.
 #[inline(always)]
 pub fn friction_force_n<R: Real>(p: &HsuParams<R>, travel_rate_mps: R) -> R {
-    p.seal_force_n * (travel_rate_mps / p.friction_velocity_scale_mps).tanh()
+    p.seal_force_n * (travel_rate_mps / p.friction_velocity_scale_mps).model_tanh()
 }
 
 /// Everything the unit does at one instant.
@@ -366,7 +373,7 @@ pub fn validate_geometry(s: &Suspension) -> Result<(), crate::study::spec::Range
     for i in 0..=SAMPLES {
         let travel_m = p.travel_max_m * i as f64 / SAMPLES as f64;
         let theta = (travel_m / p.arm_length_m + p.sin_arm_rebound).asin();
-        let h = p.crank_radius_m * (theta + p.crank_phase_rad).sin() - p.piston_offset_m;
+        let h = p.crank_radius_m * (theta + s.crank_phase_rad).sin() - p.piston_offset_m;
         if h.abs() >= p.rod_length_m {
             return err(
                 "suspension.rod_length_m",

@@ -11,7 +11,8 @@ use crate::real::Real;
 use crate::study::spec::{Actuator, Model, G_MPS2};
 use crate::terrain::terrain_sample;
 
-/// Quarter-car parameters in the engine's precision.
+/// Quarter-car parameters in the engine's precision, laid out as the shaders' `QuarterCarParams`.
+#[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct QuarterCarParams<R> {
     pub hsu: HsuParams<R>,
@@ -25,8 +26,14 @@ pub struct QuarterCarParams<R> {
     pub static_travel_m: R,
     /// d_t = (m_s + m_u) g / k_t, m.
     pub static_contact_deflection_m: R,
-    pub valve_is_state: bool,
+    /// 1 when the valve opening is an integrated state (the PID valve's first-order lag).
+    pub valve_is_state: u32,
 }
+
+// SAFETY: `#[repr(C)]` structs of 4-byte fields only (f32 and u32, nested likewise): no padding,
+// every bit pattern valid.
+unsafe impl bytemuck::Zeroable for QuarterCarParams<f32> {}
+unsafe impl bytemuck::Pod for QuarterCarParams<f32> {}
 
 /// Why a design has no static position inside its travel.
 #[derive(Clone, Debug, PartialEq)]
@@ -92,8 +99,9 @@ impl<R: Real> QuarterCarParams<R> {
             static_contact_deflection_m: f((m.vehicle.sprung_mass_kg + m.vehicle.unsprung_mass_kg)
                 * G_MPS2
                 / m.vehicle.contact_stiffness_n_per_m),
-            valve_is_state: m.control.actuator == Actuator::PidValve
-                && m.control.law != crate::study::spec::Law::Passive,
+            valve_is_state: (m.control.actuator == Actuator::PidValve
+                && m.control.law != crate::study::spec::Law::Passive)
+                as u32,
         })
     }
 
@@ -155,7 +163,7 @@ pub fn quarter_car_derivative<R: Real>(
     let contact_n = contact_force_n(p, road_z_m, road_rate_mps, x.wheel_z_m, x.wheel_v_mps);
     let hull_accel_mps2 = unit.total_n / p.sprung_mass_kg - p.gravity_mps2;
     let wheel_accel_mps2 = (contact_n - unit.total_n) / p.unsprung_mass_kg - p.gravity_mps2;
-    let valve_rate = if p.valve_is_state {
+    let valve_rate = if p.valve_is_state != 0 {
         (valve_cmd - x.valve_opening) / p.control.valve_time_constant_s
     } else {
         R::ZERO
@@ -271,51 +279,82 @@ pub enum RunEnd {
     Diverged(u32),
 }
 
-/// Integrates one run from static equilibrium for `steps` steps, calling `observe(step, state,
-/// outputs, valve command)` at each step start, and accumulating metrics from `metrics_from_step`.
-pub fn simulate_quarter_car<R: Real>(
+/// Everything a run carries between steps, resumable at any step (the shaders' `RunState`,
+/// kept in a storage buffer between dispatches).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RunState<R> {
+    pub x: QuarterCarState<R>,
+    pub ctrl: ControllerState<R>,
+    pub acc: Accumulator<R>,
+    /// Hull acceleration of the previous step: what an accelerometer gives the controller.
+    pub hull_accel_mps2: R,
+    /// Next step to integrate.
+    pub step: u32,
+    /// 1 once the state became non-finite (the run stops at `step`).
+    pub diverged: u32,
+}
+
+// SAFETY: `#[repr(C)]`, 4-byte fields only (f32 and u32, nested likewise): no padding.
+unsafe impl bytemuck::Zeroable for RunState<f32> {}
+unsafe impl bytemuck::Pod for RunState<f32> {}
+
+/// The state a run starts from: static equilibrium, valve at u_passive (u_ff for the PID valve).
+pub fn quarter_car_initial_state<R: Real>(p: &QuarterCarParams<R>) -> RunState<R> {
+    let valve_opening = if p.valve_is_state != 0 {
+        p.control.u_ff
+    } else {
+        p.control.u_passive
+    };
+    RunState {
+        x: QuarterCarState {
+            valve_opening,
+            ..Default::default()
+        },
+        ctrl: ControllerState {
+            u_cmd: valve_opening,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
+/// Advances a run to `step_end` (or until it diverges): per step, the controller update, the
+/// RK4 step, the metrics sample from `metrics_from_step` on, and `observe(step, state,
+/// outputs, valve command)` for traces.
+#[inline(always)]
+pub fn quarter_car_advance<R: Real>(
     p: &QuarterCarParams<R>,
     road: &Road<R>,
     dt_s: R,
-    steps: u32,
+    run: &mut RunState<R>,
+    step_end: u32,
     metrics_from_step: u32,
     mut observe: impl FnMut(u32, &QuarterCarState<R>, &QuarterCarOutputs<R>, R),
-) -> (RunEnd, Metrics) {
-    let mut x = QuarterCarState {
-        valve_opening: p.control.u_passive,
-        ..Default::default()
-    };
-    if p.valve_is_state {
-        x.valve_opening = p.control.u_ff;
-    }
-    let mut ctrl = ControllerState {
-        u_cmd: x.valve_opening,
-        ..Default::default()
-    };
-    let mut acc = Accumulator::<R>::default();
-    let mut hull_accel_mps2 = R::ZERO;
+) {
     let static_contact_n = p.static_contact_force_n();
-    let mut end = RunEnd::Ok;
-    for step in 0..steps {
+    while run.step < step_end && run.diverged == 0 {
+        let step = run.step;
+        let x = &mut run.x;
         let travel_m = p.static_travel_m + x.wheel_z_m - x.hull_z_m;
         control_update(
             &p.control,
             &p.hsu,
-            &mut ctrl,
+            &mut run.ctrl,
             step,
             travel_m,
             x.valve_opening,
             x.hull_v_mps,
             x.wheel_v_mps,
-            hull_accel_mps2,
+            run.hull_accel_mps2,
         );
-        if !p.valve_is_state {
-            x.valve_opening = ctrl.u_cmd;
+        if p.valve_is_state == 0 {
+            x.valve_opening = run.ctrl.u_cmd;
         }
-        let (next, out) = quarter_car_rk4_step(p, &x, road, step, dt_s, ctrl.u_cmd);
-        observe(step, &x, &out, ctrl.u_cmd);
+        let (next, out) = quarter_car_rk4_step(p, x, road, step, dt_s, run.ctrl.u_cmd);
+        observe(step, x, &out, run.ctrl.u_cmd);
         if step >= metrics_from_step {
-            acc.sample(
+            run.acc.sample(
                 &Sample {
                     accel_mps2: out.hull_accel_mps2,
                     travel_from_static_m: out.travel_m - p.static_travel_m,
@@ -324,27 +363,54 @@ pub fn simulate_quarter_car<R: Real>(
                     damper_power_w: out.damper_n * out.travel_rate_mps,
                     damper_dp_pa: out.damper_dp_pa,
                     gas_pressure_pa: out.gas_pressure_pa,
-                    valve_saturated: ctrl.saturated,
+                    valve_saturated: run.ctrl.saturated != 0,
                 },
                 static_contact_n,
             );
         }
-        hull_accel_mps2 = out.hull_accel_mps2;
+        run.hull_accel_mps2 = out.hull_accel_mps2;
         let finite = next.hull_z_m.is_finite()
             && next.hull_v_mps.is_finite()
             && next.wheel_z_m.is_finite()
             && next.wheel_v_mps.is_finite()
             && next.valve_opening.is_finite();
-        if !finite {
-            end = RunEnd::Diverged(step);
-            break;
+        if finite {
+            *x = next;
+            run.step = step + 1;
+        } else {
+            run.diverged = 1;
         }
-        x = next;
     }
-    let metrics = acc.finish(
+}
+
+/// How a finished run state ended, and its metrics.
+pub fn quarter_car_finish<R: Real>(
+    p: &QuarterCarParams<R>,
+    run: &RunState<R>,
+) -> (RunEnd, Metrics) {
+    let end = if run.diverged != 0 {
+        RunEnd::Diverged(run.step)
+    } else {
+        RunEnd::Ok
+    };
+    let metrics = run.acc.finish(
         p.static_travel_m.to_f64(),
         p.hsu.travel_max_m.to_f64(),
-        static_contact_n.to_f64(),
+        p.static_contact_force_n().to_f64(),
     );
     (end, metrics)
+}
+
+/// Integrates one run from static equilibrium for `steps` steps (see [`quarter_car_advance`]).
+pub fn simulate_quarter_car<R: Real>(
+    p: &QuarterCarParams<R>,
+    road: &Road<R>,
+    dt_s: R,
+    steps: u32,
+    metrics_from_step: u32,
+    observe: impl FnMut(u32, &QuarterCarState<R>, &QuarterCarOutputs<R>, R),
+) -> (RunEnd, Metrics) {
+    let mut run = quarter_car_initial_state(p);
+    quarter_car_advance(p, road, dt_s, &mut run, steps, metrics_from_step, observe);
+    quarter_car_finish(p, &run)
 }
