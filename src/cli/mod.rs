@@ -46,9 +46,9 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
-        /// Runs per batch written to the file.
-        #[arg(long, default_value_t = 4096)]
-        batch_runs: u64,
+        /// Runs per batch written to the file (default: 4096 on the CPU, up to 262144 on a GPU).
+        #[arg(long)]
+        batch_runs: Option<u64>,
         /// No summary on stderr.
         #[arg(long, short)]
         quiet: bool,

@@ -2,7 +2,8 @@
 
 use super::{thread_pool, Backend};
 use hydrogas::engine::cpu::{run_range, Prepared};
-use hydrogas::engine::{Precision, Status};
+use hydrogas::engine::gpu::GpuEngine;
+use hydrogas::engine::{Precision, RunResult, Status};
 use hydrogas::error::{Error, Result};
 use hydrogas::output::arrow::{record_batch, schema, ArrowFile, Provenance};
 use hydrogas::real::Real;
@@ -17,36 +18,38 @@ pub fn run(
     backend: Backend,
     precision: Precision,
     threads: Option<usize>,
-    batch_runs: u64,
+    batch_runs: Option<u64>,
     quiet: bool,
 ) -> Result<()> {
-    if batch_runs == 0 {
+    if batch_runs == Some(0) {
         return Err(Error::Input {
             file: "command line".into(),
             message: "argument `--batch-runs`: expected at least 1 run per batch, got 0".into(),
         });
     }
     let plan = Plan::new(Study::load(study_path)?)?;
-    match backend {
-        Backend::Gpu => {
-            return Err(Error::Run(
-                "no GPU engine in this build of hydrogas: use `--backend cpu` (or `auto`, which falls back to the CPU)"
-                    .into(),
-            ))
-        }
-        Backend::Auto if !quiet => eprintln!("backend auto: no GPU engine in this build; running on the CPU engine"),
-        _ => {}
-    }
+    let engine = choose_engine(backend, precision, quiet)?;
     let pool = thread_pool(threads)?;
-    let provenance = Provenance {
-        backend: "cpu".into(),
-        adapter: "cpu".into(),
-        precision: precision.as_str().into(),
+    let provenance = match &engine {
+        Engine::Cpu => Provenance {
+            backend: "cpu".into(),
+            adapter: "cpu".into(),
+            precision: precision.as_str().into(),
+        },
+        Engine::Gpu(g, _) => Provenance {
+            backend: "gpu".into(),
+            adapter: g.adapter.label(),
+            precision: "f32".into(),
+        },
     };
+    let batch_runs = batch_runs.unwrap_or(match &engine {
+        Engine::Cpu => 4096,
+        Engine::Gpu(g, _) => g.max_batch_runs().min(1 << 18),
+    });
     let start = Instant::now();
     let summary = pool.install(|| match precision {
-        Precision::F32 => write_all::<f32>(&plan, output, &provenance, batch_runs),
-        Precision::F64 => write_all::<f64>(&plan, output, &provenance, batch_runs),
+        Precision::F32 => write_all::<f32>(&plan, output, &provenance, batch_runs, &engine, quiet),
+        Precision::F64 => write_all::<f64>(&plan, output, &provenance, batch_runs, &engine, quiet),
     })?;
     let wall_s = start.elapsed().as_secs_f64();
     if !quiet {
@@ -57,13 +60,16 @@ pub fn run(
             .map(|(s, n)| format!("{n} {}", s.as_str()))
             .collect();
         eprintln!(
-            "{}: {} runs ({}) in {:.2} s on cpu/{} with {} threads: {:.3e} run-steps/s, {:.1} runs/s -> {}",
+            "{}: {} runs ({}) in {:.2} s on {} ({}): {:.3e} run-steps/s, {:.1} runs/s -> {}",
             plan.study.info.name,
             plan.runs(),
             counts.join(", "),
             wall_s,
-            precision.as_str(),
-            pool.current_num_threads(),
+            provenance.adapter,
+            match &engine {
+                Engine::Cpu => format!("{}, {} threads", precision.as_str(), pool.current_num_threads()),
+                Engine::Gpu(..) => "f32".to_string(),
+            },
             summary.run_steps as f64 / wall_s,
             plan.runs() as f64 / wall_s,
             output.display()
@@ -72,10 +78,83 @@ pub fn run(
     Ok(())
 }
 
+/// The engine a run uses; a GPU chosen by `auto` may hand a failed batch to the CPU.
+pub enum Engine {
+    Cpu,
+    Gpu(Box<GpuEngine>, bool),
+}
+
+/// `cpu`: the CPU engine. `gpu`: any adapter, software included; none is exit 1. `auto`: a
+/// hardware adapter if there is one, else the CPU engine, saying which.
+pub fn choose_engine(backend: Backend, precision: Precision, quiet: bool) -> Result<Engine> {
+    match backend {
+        Backend::Cpu => Ok(Engine::Cpu),
+        Backend::Gpu => {
+            if precision == Precision::F64 {
+                return Err(Error::Input {
+                    file: "command line".into(),
+                    message: "argument `--precision`: the GPU engine computes in f32; expected `f32` with `--backend gpu` (f64 runs on `--backend cpu`)".into(),
+                });
+            }
+            let g = GpuEngine::new(true).map_err(|e| Error::Run(format!("--backend gpu: {e}")))?;
+            if !quiet {
+                eprintln!("backend gpu: {}", g.adapter.label());
+            }
+            Ok(Engine::Gpu(Box::new(g), false))
+        }
+        Backend::Auto => {
+            if precision == Precision::F64 {
+                if !quiet {
+                    eprintln!("backend auto: f64 runs on the CPU engine");
+                }
+                return Ok(Engine::Cpu);
+            }
+            match GpuEngine::new(false) {
+                Ok(g) => {
+                    if !quiet {
+                        eprintln!("backend auto: {}", g.adapter.label());
+                    }
+                    Ok(Engine::Gpu(Box::new(g), true))
+                }
+                Err(e) => {
+                    if !quiet {
+                        eprintln!("backend auto: {e}; running on the CPU engine");
+                    }
+                    Ok(Engine::Cpu)
+                }
+            }
+        }
+    }
+}
+
 /// Counts of a finished run.
 pub struct Summary {
     pub statuses: [(Status, u64); 4],
     pub run_steps: u64,
+}
+
+/// Runs one batch on the chosen engine; under `auto` a GPU failure reruns the batch on the CPU.
+pub fn run_batch<R: Real>(
+    plan: &Plan,
+    engine: &Engine,
+    prepared: &Prepared<R>,
+    prepared_f32: Option<&Prepared<f32>>,
+    runs: std::ops::Range<u64>,
+    quiet: bool,
+) -> Result<Vec<RunResult>> {
+    match (engine, prepared_f32) {
+        (Engine::Gpu(g, fallback), Some(p32)) => match g.run_range(plan, p32, runs.clone()) {
+            Ok(r) => Ok(r),
+            Err(e) if *fallback => {
+                if !quiet {
+                    eprintln!("warning: {e}; runs {}..{} rerun on the CPU engine", runs.start, runs.end);
+                }
+                Ok(run_range(plan, prepared, runs))
+            }
+            Err(e) => Err(Error::Run(format!("{} : {e}", g.adapter.label()))),
+        },
+        _ => Ok(run_range(plan, prepared, runs)),
+    }
 }
 
 fn write_all<R: Real>(
@@ -83,23 +162,21 @@ fn write_all<R: Real>(
     output: &Path,
     provenance: &Provenance,
     batch_runs: u64,
+    engine: &Engine,
+    quiet: bool,
 ) -> Result<Summary> {
     let schema = schema(plan, provenance)?;
     let mut file = ArrowFile::create(output, &schema)?;
     let prepared = Prepared::<R>::new(plan);
+    let prepared_f32 = matches!(engine, Engine::Gpu(..)).then(|| Prepared::<f32>::new(plan));
     let mut summary = Summary {
-        statuses: [
-            (Status::Ok, 0),
-            (Status::Diverged, 0),
-            (Status::NoEquilibrium, 0),
-            (Status::Invalid, 0),
-        ],
+        statuses: [(Status::Ok, 0), (Status::Diverged, 0), (Status::NoEquilibrium, 0), (Status::Invalid, 0)],
         run_steps: 0,
     };
     let mut first = 0;
     while first < plan.runs() {
         let last = (first + batch_runs).min(plan.runs());
-        let results = run_range(plan, &prepared, first..last);
+        let results = run_batch(plan, engine, &prepared, prepared_f32.as_ref(), first..last, quiet)?;
         for r in &results {
             summary.run_steps += r.steps as u64;
             for (s, n) in summary.statuses.iter_mut() {

@@ -1,6 +1,8 @@
 //! Engines (DESIGN §6): they turn a plan's runs into one result row each.
 
 pub mod cpu;
+pub mod gpu;
+pub mod shaders;
 
 use crate::metrics::Metrics;
 

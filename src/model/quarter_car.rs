@@ -220,6 +220,13 @@ pub fn road_input<R: Real>(road: &Road<R>, t_s: R) -> (R, R) {
     (z, road.speed_mps * slope)
 }
 
+/// The RK4 weights: a + 2b + 2c + d.
+#[inline(always)]
+pub fn rk4_sum<R: Real>(a: R, b: R, c: R, d: R) -> R {
+    let two = R::from_f64(2.0);
+    a + two * b + two * c + d
+}
+
 /// Classical RK4 over one step from t_k = k dt; returns the new state and the outputs at the
 /// step's start (the k1 evaluation, which the metrics sample).
 #[inline(always)]
@@ -243,17 +250,16 @@ pub fn quarter_car_rk4_step<R: Real>(
     let (k3, _) = quarter_car_derivative(p, &state_axpy(x, half * dt_s, &k2), rh, vh, valve_cmd);
     let (k4, _) = quarter_car_derivative(p, &state_axpy(x, dt_s, &k3), r1, v1, valve_cmd);
     let sixth = dt_s / R::from_f64(6.0);
-    let two = R::from_f64(2.0);
-    let sum = |a: R, b: R, c: R, d: R| a + two * b + two * c + d;
+
     let next = QuarterCarState {
-        hull_z_m: x.hull_z_m + sixth * sum(k1.hull_z_m, k2.hull_z_m, k3.hull_z_m, k4.hull_z_m),
+        hull_z_m: x.hull_z_m + sixth * rk4_sum(k1.hull_z_m, k2.hull_z_m, k3.hull_z_m, k4.hull_z_m),
         hull_v_mps: x.hull_v_mps
-            + sixth * sum(k1.hull_v_mps, k2.hull_v_mps, k3.hull_v_mps, k4.hull_v_mps),
+            + sixth * rk4_sum(k1.hull_v_mps, k2.hull_v_mps, k3.hull_v_mps, k4.hull_v_mps),
         wheel_z_m: x.wheel_z_m
-            + sixth * sum(k1.wheel_z_m, k2.wheel_z_m, k3.wheel_z_m, k4.wheel_z_m),
+            + sixth * rk4_sum(k1.wheel_z_m, k2.wheel_z_m, k3.wheel_z_m, k4.wheel_z_m),
         wheel_v_mps: x.wheel_v_mps
             + sixth
-                * sum(
+                * rk4_sum(
                     k1.wheel_v_mps,
                     k2.wheel_v_mps,
                     k3.wheel_v_mps,
@@ -261,7 +267,7 @@ pub fn quarter_car_rk4_step<R: Real>(
                 ),
         valve_opening: x.valve_opening
             + sixth
-                * sum(
+                * rk4_sum(
                     k1.valve_opening,
                     k2.valve_opening,
                     k3.valve_opening,

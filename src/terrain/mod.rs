@@ -154,15 +154,16 @@ fn periodic(s: f64, wavelength_m: f64, waves: u32, shape: impl Fn(f64) -> f64) -
 }
 
 /// Elevation and slope at x by linear interpolation of the stored samples: (z m, dz/dx).
+/// Twin of `terrain_sample` in `shaders/terrain.wgsl` (which reads the profile from the bank).
 #[inline(always)]
 pub fn terrain_sample<R: Real>(z_m: &[R], spacing_m: R, x_m: R) -> (R, R) {
     let last = z_m.len() - 1;
+    if x_m >= R::from_f64(last as f64) * spacing_m {
+        return (z_m[last], R::ZERO);
+    }
     let cell = (x_m / spacing_m).max(R::ZERO);
     let i = (cell.to_f64() as usize).min(last - 1);
     let frac = (cell - R::from_f64(i as f64)).min(R::ONE);
-    if x_m.to_f64() >= (last as f64) * spacing_m.to_f64() {
-        return (z_m[last], R::ZERO);
-    }
     let slope = (z_m[i + 1] - z_m[i]) / spacing_m;
     (z_m[i] + frac * (z_m[i + 1] - z_m[i]), slope)
 }

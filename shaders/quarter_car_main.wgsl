@@ -1,0 +1,41 @@
+// Entry point of the quarter-car engine: one invocation per run, advancing its state by at most
+// `chunk.steps` steps per dispatch (short dispatches keep GPU watchdogs quiet); the state stays
+// in `states` between dispatches. Twin of the loop in src/engine/cpu.rs `run_one`.
+
+struct RunSpec {
+    design: u32,
+    road: Road,
+    dt_s: f32,
+    steps: u32,
+    metrics_from_step: u32,
+}
+
+struct Chunk {
+    runs: u32,
+    steps: u32,
+    row_width: u32,
+    pad: u32,
+}
+
+@group(0) @binding(0) var<storage, read> designs: array<QuarterCarParams>;
+@group(0) @binding(1) var<storage, read> run_specs: array<RunSpec>;
+@group(0) @binding(2) var<storage, read> terrain_bank: array<f32>;
+@group(0) @binding(3) var<storage, read_write> states: array<RunState>;
+@group(0) @binding(4) var<uniform> chunk: Chunk;
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x + gid.y * chunk.row_width;
+    if (i >= chunk.runs) {
+        return;
+    }
+    let spec = run_specs[i];
+    var run = states[i];
+    if (run.step >= spec.steps || run.diverged != 0u) {
+        return;
+    }
+    let p = designs[spec.design];
+    let step_end = min(spec.steps, run.step + chunk.steps);
+    quarter_car_advance(p, spec.road, spec.dt_s, &run, step_end, spec.metrics_from_step);
+    states[i] = run;
+}

@@ -1,0 +1,392 @@
+//! The GPU engine (DESIGN §6): wgpu 30 and the WGSL twins of the model, one invocation per run.
+//! A run's whole state lives in a storage buffer and each dispatch advances every run by a
+//! chunk of steps, so no dispatch runs long; only the final states (the metric accumulators)
+//! are read back, and the CPU closes them with the same `Accumulator::finish`.
+
+use super::cpu::{run_result, Prepared};
+use super::RunResult;
+use crate::model::quarter_car::{quarter_car_finish, quarter_car_initial_state, QuarterCarParams, RunState};
+use crate::study::plan::{DesignState, Plan};
+use std::ops::Range;
+use std::sync::{Arc, Mutex};
+use wgpu::util::DeviceExt;
+
+/// Invocations per workgroup (`@workgroup_size` of `quarter_car_main.wgsl`).
+pub const WORKGROUP_SIZE: u32 = 64;
+/// Run-steps one dispatch aims at; a dispatch advances each run by this over the batch size.
+pub const RUN_STEPS_PER_DISPATCH: u64 = 1 << 24;
+
+/// Why the GPU engine could not do its work.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum GpuError {
+    #[error("no GPU adapter found{0}")]
+    NoAdapter(String),
+    #[error("the GPU ran out of memory: {0}")]
+    OutOfMemory(String),
+    #[error("the GPU device was lost: {0}")]
+    DeviceLost(String),
+    #[error("GPU error: {0}")]
+    Other(String),
+}
+
+/// One run as the shader sees it (`RunSpec` in `quarter_car_main.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct RunSpec {
+    pub design: u32,
+    pub terrain_offset: u32,
+    pub terrain_len: u32,
+    pub spacing_m: f32,
+    pub speed_mps: f32,
+    pub dt_s: f32,
+    pub steps: u32,
+    pub metrics_from_step: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+struct Chunk {
+    runs: u32,
+    steps: u32,
+    row_width: u32,
+    pad: u32,
+}
+
+/// What `hydrogas info` and the metadata say about an adapter.
+#[derive(Clone, Debug)]
+pub struct AdapterSummary {
+    pub name: String,
+    pub device_type: String,
+    pub backend: String,
+    pub driver: String,
+    pub shader_f64: bool,
+    pub max_storage_buffer_binding_size: u64,
+    pub max_compute_workgroups_per_dimension: u32,
+    pub max_compute_invocations_per_workgroup: u32,
+    pub is_software: bool,
+}
+
+impl AdapterSummary {
+    fn of(adapter: &wgpu::Adapter) -> Self {
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        AdapterSummary {
+            name: info.name.clone(),
+            device_type: format!("{:?}", info.device_type),
+            backend: format!("{:?}", info.backend),
+            driver: format!("{} {}", info.driver, info.driver_info).trim().to_string(),
+            shader_f64: adapter.features().contains(wgpu::Features::SHADER_F64),
+            max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size as u64,
+            max_compute_workgroups_per_dimension: limits.max_compute_workgroups_per_dimension,
+            max_compute_invocations_per_workgroup: limits.max_compute_invocations_per_workgroup,
+            is_software: info.device_type == wgpu::DeviceType::Cpu,
+        }
+    }
+
+    /// `name (type, backend)`, for messages and metadata.
+    pub fn label(&self) -> String {
+        format!("{} ({}, {})", self.name, self.device_type, self.backend)
+    }
+}
+
+/// The wgpu instance: Vulkan, Metal and DX12 (`WGPU_BACKEND` overrides), no display.
+fn instance() -> wgpu::Instance {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
+    wgpu::Instance::new(desc)
+}
+
+/// Every adapter wgpu can see, hardware first.
+pub fn adapters() -> Vec<AdapterSummary> {
+    let mut all: Vec<AdapterSummary> =
+        pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all())).iter().map(AdapterSummary::of).collect();
+    all.sort_by_key(|a| a.is_software);
+    all
+}
+
+/// Every terrain profile of a plan, one after the other: the shaders' `terrain_bank`, with each
+/// case's (offset, length, spacing).
+pub struct TerrainBank {
+    pub z_m: Vec<f32>,
+    pub slices: Vec<(u32, u32, f32)>,
+}
+
+impl TerrainBank {
+    pub fn new(prepared: &Prepared<f32>) -> Self {
+        let mut z_m = Vec::new();
+        let mut slices = Vec::new();
+        for p in prepared.profiles() {
+            slices.push((z_m.len() as u32, p.z_m.len() as u32, p.spacing_m));
+            z_m.extend_from_slice(&p.z_m);
+        }
+        TerrainBank { z_m, slices }
+    }
+}
+
+/// An adapter, its device and the compiled quarter-car pipeline.
+pub struct GpuEngine {
+    pub adapter: AdapterSummary,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    limits: wgpu::Limits,
+    failure: Arc<Mutex<Option<GpuError>>>,
+}
+
+fn entry(binding: u32, buf: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry { binding, resource: buf.as_entire_binding() }
+}
+
+fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+impl GpuEngine {
+    /// Opens the first hardware adapter, or with `allow_software` also a CPU one (lavapipe).
+    pub fn new(allow_software: bool) -> Result<GpuEngine, GpuError> {
+        let inst = instance();
+        let mut found = pollster::block_on(inst.enumerate_adapters(wgpu::Backends::all()));
+        found.sort_by_key(|a| a.get_info().device_type == wgpu::DeviceType::Cpu);
+        let adapter = found
+            .into_iter()
+            .find(|a| allow_software || a.get_info().device_type != wgpu::DeviceType::Cpu)
+            .ok_or_else(|| {
+                GpuError::NoAdapter(if allow_software {
+                    String::new()
+                } else {
+                    " (hardware only; `--backend gpu` also takes a software adapter)".into()
+                })
+            })?;
+        let summary = AdapterSummary::of(&adapter);
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("hydrogas"),
+            required_features: wgpu::Features::empty(),
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::Other(format!("{}: {e}", summary.label())))?;
+        let failure: Arc<Mutex<Option<GpuError>>> = Arc::new(Mutex::new(None));
+        let f = failure.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            let err = match e {
+                wgpu::Error::OutOfMemory { .. } => GpuError::OutOfMemory(e.to_string()),
+                _ => GpuError::Other(e.to_string()),
+            };
+            f.lock().expect("error slot").get_or_insert(err);
+        }));
+        let f = failure.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            f.lock().expect("error slot").get_or_insert(GpuError::DeviceLost(format!("{reason:?}: {message}")));
+        });
+        let source = super::shaders::quarter_car_shader();
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("quarter_car"),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+        let uniform = wgpu::BindGroupLayoutEntry {
+            binding: 4,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("quarter_car"),
+            entries: &[
+                storage_entry(0, true),
+                storage_entry(1, true),
+                storage_entry(2, true),
+                storage_entry(3, false),
+                uniform,
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("quarter_car"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("quarter_car"),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let engine = GpuEngine { adapter: summary, device, queue, pipeline, layout, limits, failure };
+        engine.check()?;
+        Ok(engine)
+    }
+
+    fn check(&self) -> Result<(), GpuError> {
+        match self.failure.lock().expect("error slot").take() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// Largest batch the adapter's limits allow: the state buffer within one storage binding,
+    /// and the dispatch within the workgroup grid (two dimensions).
+    pub fn max_batch_runs(&self) -> u64 {
+        let per_run = std::mem::size_of::<RunState<f32>>() as u64;
+        let by_memory = self.limits.max_storage_buffer_binding_size as u64 / per_run;
+        let per_dim = self.limits.max_compute_workgroups_per_dimension as u64;
+        let by_grid = per_dim * per_dim * WORKGROUP_SIZE as u64;
+        by_memory.min(by_grid).min(1 << 22)
+    }
+
+    /// Simulates runs of the plan on the GPU, in run order.
+    pub fn run_range(&self, plan: &Plan, prepared: &Prepared<f32>, runs: Range<u64>) -> Result<Vec<RunResult>, GpuError> {
+        let bank = TerrainBank::new(prepared);
+        let bank_bytes = std::mem::size_of_val(bank.z_m.as_slice()) as u64;
+        if bank_bytes > self.limits.max_storage_buffer_binding_size as u64 {
+            return Err(GpuError::OutOfMemory(format!(
+                "the terrain bank ({bank_bytes} B) exceeds the adapter's storage binding limit ({} B)",
+                self.limits.max_storage_buffer_binding_size
+            )));
+        }
+        let mut out = Vec::with_capacity((runs.end - runs.start) as usize);
+        let mut first = runs.start;
+        while first < runs.end {
+            let last = (first + self.max_batch_runs()).min(runs.end);
+            out.extend(self.run_batch(plan, prepared, &bank, first..last)?);
+            first = last;
+        }
+        Ok(out)
+    }
+
+    fn run_batch(
+        &self,
+        plan: &Plan,
+        prepared: &Prepared<f32>,
+        bank: &TerrainBank,
+        runs: Range<u64>,
+    ) -> Result<Vec<RunResult>, GpuError> {
+        let n = (runs.end - runs.start) as usize;
+        let first_design = plan.run_index(runs.start).design_id;
+        let last_design = plan.run_index(runs.end - 1).design_id;
+        let designs: Vec<QuarterCarParams<f32>> = (first_design..=last_design)
+            .map(|d| prepared.design(d).copied().unwrap_or_else(bytemuck::Zeroable::zeroed))
+            .collect();
+        let mut specs = Vec::with_capacity(n);
+        let mut states = Vec::with_capacity(n);
+        let mut max_steps = 0u32;
+        for id in runs.clone() {
+            let ix = plan.run_index(id);
+            let spec = match (&plan.designs[ix.design_id as usize].state, prepared.design(ix.design_id)) {
+                (DesignState::Ready(model, _), Some(p)) => {
+                    let terrain = &plan.terrains[ix.terrain_id as usize].terrain;
+                    let speed_kmh = plan.speeds_kmh[ix.speed_index];
+                    let dt_s = model.simulation.dt_s;
+                    states.push(quarter_car_initial_state(p));
+                    let (offset, len, spacing_m) = bank.slices[ix.terrain_id as usize];
+                    RunSpec {
+                        design: (ix.design_id - first_design) as u32,
+                        terrain_offset: offset,
+                        terrain_len: len,
+                        spacing_m,
+                        speed_mps: (speed_kmh / 3.6) as f32,
+                        dt_s: dt_s as f32,
+                        steps: plan.steps(model, terrain, speed_kmh),
+                        metrics_from_step: (model.simulation.metrics_from_s / dt_s).ceil() as u32,
+                    }
+                }
+                _ => {
+                    states.push(RunState::default());
+                    RunSpec::default()
+                }
+            };
+            max_steps = max_steps.max(spec.steps);
+            specs.push(spec);
+        }
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let buffer = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
+            self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+        };
+        let designs_buf = buffer("designs", bytemuck::cast_slice(&designs), wgpu::BufferUsages::STORAGE);
+        let specs_buf = buffer("run_specs", bytemuck::cast_slice(&specs), wgpu::BufferUsages::STORAGE);
+        let bank_buf = buffer("terrain_bank", bytemuck::cast_slice(&bank.z_m), wgpu::BufferUsages::STORAGE);
+        let states_bytes: &[u8] = bytemuck::cast_slice(&states);
+        let states_buf =
+            buffer("states", states_bytes, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC);
+        let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: states_bytes.len() as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let groups = (n as u32).div_ceil(WORKGROUP_SIZE);
+        let per_dim = self.limits.max_compute_workgroups_per_dimension;
+        let (gx, gy) = if groups <= per_dim { (groups, 1) } else { (per_dim, groups.div_ceil(per_dim)) };
+        let chunk_steps = (RUN_STEPS_PER_DISPATCH / n as u64).clamp(16, 4096) as u32;
+        let chunk = Chunk { runs: n as u32, steps: chunk_steps, row_width: gx * WORKGROUP_SIZE, pad: 0 };
+        let chunk_buf = buffer("chunk", bytemuck::bytes_of(&chunk), wgpu::BufferUsages::UNIFORM);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::OutOfMemory(e.to_string()));
+        }
+        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("quarter_car"),
+            layout: &self.layout,
+            entries: &[
+                entry(0, &designs_buf),
+                entry(1, &specs_buf),
+                entry(2, &bank_buf),
+                entry(3, &states_buf),
+                entry(4, &chunk_buf),
+            ],
+        });
+        let dispatches = max_steps.div_ceil(chunk_steps);
+        for _ in 0..dispatches {
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = encoder.begin_compute_pass(&Default::default());
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &bind_group, &[]);
+                pass.dispatch_workgroups(gx, gy, 1);
+            }
+            self.queue.submit([encoder.finish()]);
+            self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::DeviceLost(e.to_string()))?;
+            self.check()?;
+        }
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(&states_buf, 0, &readback, 0, states_bytes.len() as u64);
+        self.queue.submit([encoder.finish()]);
+        let mapped: Arc<Mutex<Option<Result<(), wgpu::BufferAsyncError>>>> = Arc::new(Mutex::new(None));
+        let m = mapped.clone();
+        readback.map_async(wgpu::MapMode::Read, .., move |r| *m.lock().expect("map slot") = Some(r));
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::DeviceLost(e.to_string()))?;
+        self.check()?;
+        match mapped.lock().expect("map slot").take() {
+            Some(Ok(())) => {}
+            Some(Err(e)) => return Err(GpuError::Other(format!("reading results back: {e}"))),
+            None => return Err(GpuError::Other("reading results back: the map never completed".into())),
+        }
+        let view = readback.get_mapped_range(..).map_err(|e| GpuError::Other(e.to_string()))?;
+        let finals: &[RunState<f32>] = bytemuck::cast_slice(&view);
+        let results = runs
+            .zip(finals.iter().zip(&specs))
+            .map(|(id, (state, spec))| {
+                let design_id = plan.run_index(id).design_id;
+                let finished = prepared.design(design_id).map(|p| quarter_car_finish(p, state));
+                run_result(plan, design_id, finished, spec.steps)
+            })
+            .collect();
+        drop(view);
+        readback.unmap();
+        Ok(results)
+    }
+}
