@@ -1,6 +1,7 @@
 //! hydrogas: Monte Carlo design-space exploration of semi-active hydro-gas suspensions for
 //! tracked vehicles (physics after Solomon & Padmanabhan, J. Terramechanics 48, 2011).
 
+pub mod bench;
 pub mod engine;
 pub mod error;
 pub mod metrics;

@@ -339,18 +339,56 @@ fn characteristics_writes_the_curves_and_the_table() {
 }
 
 #[test]
-fn gpu_backend_without_an_engine_fails_with_exit_1() {
+fn gpu_backend_without_an_adapter_fails_with_exit_1() {
     let dir = tempfile::tempdir().unwrap();
     let p = write_study(&dir, MINIMAL);
     let o = tmp(&dir, "o.arrow");
-    let out = hydrogas(&[
-        "run",
-        p.to_str().unwrap(),
-        "-o",
-        o.to_str().unwrap(),
-        "--backend",
-        "gpu",
-    ]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--backend cpu"));
+    // No Metal adapter exists on Linux or Windows, so this asks for an adapter that is not there.
+    let out = Command::new(env!("CARGO_BIN_EXE_hydrogas"))
+        .args([
+            "run",
+            p.to_str().unwrap(),
+            "-o",
+            o.to_str().unwrap(),
+            "--backend",
+            "gpu",
+        ])
+        .env(
+            "WGPU_BACKEND",
+            if cfg!(target_os = "macos") {
+                "dx12"
+            } else {
+                "metal"
+            },
+        )
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no GPU adapter"));
+    assert!(!o.exists());
+}
+
+#[test]
+fn gpu_backend_rejects_f64() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write_study(&dir, MINIMAL);
+    let o = tmp(&dir, "o.arrow");
+    expect_input_error(
+        &[
+            "run",
+            p.to_str().unwrap(),
+            "-o",
+            o.to_str().unwrap(),
+            "--backend",
+            "gpu",
+            "--precision",
+            "f64",
+        ],
+        &["--precision", "f32"],
+    );
 }

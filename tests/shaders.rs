@@ -27,16 +27,29 @@ fn quarter_car_shader_validates() {
 #[test]
 fn shared_structs_have_the_rust_layout() {
     let m = validate(&quarter_car_shader()).unwrap();
-    assert_eq!(struct_size(&m, "QuarterCarParams") as usize, std::mem::size_of::<QuarterCarParams<f32>>());
-    assert_eq!(struct_size(&m, "RunState") as usize, std::mem::size_of::<RunState<f32>>());
-    assert_eq!(struct_size(&m, "RunSpec") as usize, std::mem::size_of::<RunSpec>());
+    assert_eq!(
+        struct_size(&m, "QuarterCarParams") as usize,
+        std::mem::size_of::<QuarterCarParams<f32>>()
+    );
+    assert_eq!(
+        struct_size(&m, "RunState") as usize,
+        std::mem::size_of::<RunState<f32>>()
+    );
+    assert_eq!(
+        struct_size(&m, "RunSpec") as usize,
+        std::mem::size_of::<RunSpec>()
+    );
 }
 
 #[test]
 fn shared_constants_have_the_rust_values() {
     let m = validate(&quarter_car_shader()).unwrap();
     let value = |name: &str| -> u32 {
-        let (_, c) = m.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name)).unwrap_or_else(|| panic!("{name}"));
+        let (_, c) = m
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("{name}"));
         match m.global_expressions[c.init] {
             naga::Expression::Literal(naga::Literal::U32(v)) => v,
             ref e => panic!("{name} = {e:?}"),
@@ -52,7 +65,10 @@ fn shared_constants_have_the_rust_values() {
         ("LAW_SH_ADD", LAW_SH_ADD),
         ("ACTUATOR_IDEAL", ACTUATOR_IDEAL),
         ("ACTUATOR_PID_VALVE", ACTUATOR_PID_VALVE),
-        ("RELIEF_NEWTON_ITERATIONS", hydrogas::model::hsu::RELIEF_NEWTON_ITERATIONS),
+        (
+            "RELIEF_NEWTON_ITERATIONS",
+            hydrogas::model::hsu::RELIEF_NEWTON_ITERATIONS,
+        ),
     ] {
         assert_eq!(value(name), v, "{name}");
     }
@@ -63,9 +79,14 @@ fn quarter_car_shader_compiles_to_spirv() {
     // The Vulkan path (lavapipe, most Linux GPUs) goes through naga's SPIR-V writer, whose
     // failures otherwise surface only at pipeline creation on a device.
     let module = validate(&quarter_car_shader()).unwrap();
-    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
-        .validate(&module)
-        .unwrap();
-    let words = naga::back::spv::write_vec(&module, &info, &naga::back::spv::Options::default(), None).unwrap();
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .unwrap();
+    let words =
+        naga::back::spv::write_vec(&module, &info, &naga::back::spv::Options::default(), None)
+            .unwrap();
     assert!(words.len() > 1000);
 }

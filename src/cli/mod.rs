@@ -1,7 +1,9 @@
 //! Subcommands, one file each.
 
+mod bench;
 mod characteristics;
 mod check;
+mod info;
 mod run;
 
 use clap::{Parser, Subcommand};
@@ -61,6 +63,25 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// GPU adapters (name, type, backend, SHADER_F64, limits) and the CPU engine's threads.
+    Info {
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Run-steps per second of the CPU engine (f32, f64) and of each GPU adapter.
+    Bench {
+        /// Numbers of runs to time, comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = [1000u64, 10000, 100000])]
+        sizes: Vec<u64>,
+        /// RK4 steps per run.
+        #[arg(long, default_value_t = 1000)]
+        steps: u32,
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Time the CPU engine only.
+        #[arg(long)]
+        cpu_only: bool,
+    },
     /// The unit's static force–deflection, damper pressure–flow and rig-test curves, and its
     /// linearised stiffness, natural frequency and critical damping at static.
     Characteristics {
@@ -105,6 +126,13 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             precision,
             threads,
         } => check::check(&study, precision, threads),
+        Command::Info { threads } => info::info(threads),
+        Command::Bench {
+            sizes,
+            steps,
+            threads,
+            cpu_only,
+        } => bench::bench(&sizes, steps, threads, cpu_only),
         Command::Characteristics { study, output } => {
             characteristics::characteristics(&study, &output)
         }

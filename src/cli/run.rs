@@ -67,7 +67,11 @@ pub fn run(
             wall_s,
             provenance.adapter,
             match &engine {
-                Engine::Cpu => format!("{}, {} threads", precision.as_str(), pool.current_num_threads()),
+                Engine::Cpu => format!(
+                    "{}, {} threads",
+                    precision.as_str(),
+                    pool.current_num_threads()
+                ),
                 Engine::Gpu(..) => "f32".to_string(),
             },
             summary.run_steps as f64 / wall_s,
@@ -147,7 +151,10 @@ pub fn run_batch<R: Real>(
             Ok(r) => Ok(r),
             Err(e) if *fallback => {
                 if !quiet {
-                    eprintln!("warning: {e}; runs {}..{} rerun on the CPU engine", runs.start, runs.end);
+                    eprintln!(
+                        "warning: {e}; runs {}..{} rerun on the CPU engine",
+                        runs.start, runs.end
+                    );
                 }
                 Ok(run_range(plan, prepared, runs))
             }
@@ -170,13 +177,25 @@ fn write_all<R: Real>(
     let prepared = Prepared::<R>::new(plan);
     let prepared_f32 = matches!(engine, Engine::Gpu(..)).then(|| Prepared::<f32>::new(plan));
     let mut summary = Summary {
-        statuses: [(Status::Ok, 0), (Status::Diverged, 0), (Status::NoEquilibrium, 0), (Status::Invalid, 0)],
+        statuses: [
+            (Status::Ok, 0),
+            (Status::Diverged, 0),
+            (Status::NoEquilibrium, 0),
+            (Status::Invalid, 0),
+        ],
         run_steps: 0,
     };
     let mut first = 0;
     while first < plan.runs() {
         let last = (first + batch_runs).min(plan.runs());
-        let results = run_batch(plan, engine, &prepared, prepared_f32.as_ref(), first..last, quiet)?;
+        let results = run_batch(
+            plan,
+            engine,
+            &prepared,
+            prepared_f32.as_ref(),
+            first..last,
+            quiet,
+        )?;
         for r in &results {
             summary.run_steps += r.steps as u64;
             for (s, n) in summary.statuses.iter_mut() {

@@ -27,7 +27,11 @@ impl<R: Real> Prepared<R> {
             })
             .collect();
         let spacing_m = plan.study.base.simulation.terrain_spacing_m;
-        let profiles = plan.terrains.iter().map(|t| t.terrain.profile(spacing_m)).collect();
+        let profiles = plan
+            .terrains
+            .iter()
+            .map(|t| t.terrain.profile(spacing_m))
+            .collect();
         Prepared { designs, profiles }
     }
 
@@ -43,24 +47,47 @@ impl<R: Real> Prepared<R> {
 
 /// What a run's row says, given how its integration ended (None: it was never integrated,
 /// and its design's state gives the status).
-pub fn run_result(plan: &Plan, design_id: u64, finished: Option<(RunEnd, Metrics)>, steps: u32) -> RunResult {
+pub fn run_result(
+    plan: &Plan,
+    design_id: u64,
+    finished: Option<(RunEnd, Metrics)>,
+    steps: u32,
+) -> RunResult {
     match finished {
-        Some((RunEnd::Ok, metrics)) => RunResult { status: Status::Ok, metrics: Some(metrics), steps },
-        Some((RunEnd::Diverged(step), _)) => RunResult { status: Status::Diverged, metrics: None, steps: step },
+        Some((RunEnd::Ok, metrics)) => RunResult {
+            status: Status::Ok,
+            metrics: Some(metrics),
+            steps,
+        },
+        Some((RunEnd::Diverged(step), _)) => RunResult {
+            status: Status::Diverged,
+            metrics: None,
+            steps: step,
+        },
         None => {
             let status = match plan.designs[design_id as usize].state {
                 DesignState::Invalid(_) => Status::Invalid,
                 _ => Status::NoEquilibrium,
             };
-            RunResult { status, metrics: None, steps: 0 }
+            RunResult {
+                status,
+                metrics: None,
+                steps: 0,
+            }
         }
     }
 }
 
+/// Runs the CPU engine integrates together per thread (one: each run on its own).
+pub const LANES: usize = 1;
+
 /// Simulates one run of the plan.
 pub fn run_one<R: Real>(plan: &Plan, prepared: &Prepared<R>, run_id: u64) -> RunResult {
     let ix = plan.run_index(run_id);
-    let (model, params) = match (&plan.designs[ix.design_id as usize].state, prepared.design(ix.design_id)) {
+    let (model, params) = match (
+        &plan.designs[ix.design_id as usize].state,
+        prepared.design(ix.design_id),
+    ) {
         (DesignState::Ready(model, _), Some(p)) => (model, p),
         _ => return run_result(plan, ix.design_id, None, 0),
     };
@@ -70,12 +97,25 @@ pub fn run_one<R: Real>(plan: &Plan, prepared: &Prepared<R>, run_id: u64) -> Run
     let dt_s = model.simulation.dt_s;
     let metrics_from_step = (model.simulation.metrics_from_s / dt_s).ceil() as u32;
     let profile = &prepared.profiles[ix.terrain_id as usize];
-    let road = Road { z_m: &profile.z_m, spacing_m: profile.spacing_m, speed_mps: R::from_f64(speed_kmh / 3.6) };
-    let finished = simulate_quarter_car(params, &road, R::from_f64(dt_s), steps, metrics_from_step, |_, _, _, _| {});
+    let road = Road {
+        z_m: &profile.z_m,
+        spacing_m: profile.spacing_m,
+        speed_mps: R::from_f64(speed_kmh / 3.6),
+    };
+    let finished = simulate_quarter_car(
+        params,
+        &road,
+        R::from_f64(dt_s),
+        steps,
+        metrics_from_step,
+        |_, _, _, _| {},
+    );
     run_result(plan, ix.design_id, Some(finished), steps)
 }
 
 /// Simulates a range of runs in parallel on the current rayon pool, in run order.
 pub fn run_range<R: Real>(plan: &Plan, prepared: &Prepared<R>, runs: Range<u64>) -> Vec<RunResult> {
-    runs.into_par_iter().map(|id| run_one(plan, prepared, id)).collect()
+    runs.into_par_iter()
+        .map(|id| run_one(plan, prepared, id))
+        .collect()
 }

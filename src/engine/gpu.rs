@@ -5,7 +5,9 @@
 
 use super::cpu::{run_result, Prepared};
 use super::RunResult;
-use crate::model::quarter_car::{quarter_car_finish, quarter_car_initial_state, QuarterCarParams, RunState};
+use crate::model::quarter_car::{
+    quarter_car_finish, quarter_car_initial_state, QuarterCarParams, RunState,
+};
 use crate::study::plan::{DesignState, Plan};
 use std::ops::Range;
 use std::sync::{Arc, Mutex};
@@ -74,9 +76,11 @@ impl AdapterSummary {
             name: info.name.clone(),
             device_type: format!("{:?}", info.device_type),
             backend: format!("{:?}", info.backend),
-            driver: format!("{} {}", info.driver, info.driver_info).trim().to_string(),
+            driver: format!("{} {}", info.driver, info.driver_info)
+                .trim()
+                .to_string(),
             shader_f64: adapter.features().contains(wgpu::Features::SHADER_F64),
-            max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size as u64,
+            max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size,
             max_compute_workgroups_per_dimension: limits.max_compute_workgroups_per_dimension,
             max_compute_invocations_per_workgroup: limits.max_compute_invocations_per_workgroup,
             is_software: info.device_type == wgpu::DeviceType::Cpu,
@@ -96,12 +100,15 @@ fn instance() -> wgpu::Instance {
     wgpu::Instance::new(desc)
 }
 
+fn sorted_adapters() -> Vec<wgpu::Adapter> {
+    let mut found = pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()));
+    found.sort_by_key(|a| a.get_info().device_type == wgpu::DeviceType::Cpu);
+    found
+}
+
 /// Every adapter wgpu can see, hardware first.
 pub fn adapters() -> Vec<AdapterSummary> {
-    let mut all: Vec<AdapterSummary> =
-        pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all())).iter().map(AdapterSummary::of).collect();
-    all.sort_by_key(|a| a.is_software);
-    all
+    sorted_adapters().iter().map(AdapterSummary::of).collect()
 }
 
 /// Every terrain profile of a plan, one after the other: the shaders' `terrain_bank`, with each
@@ -132,10 +139,14 @@ pub struct GpuEngine {
     layout: wgpu::BindGroupLayout,
     limits: wgpu::Limits,
     failure: Arc<Mutex<Option<GpuError>>>,
+    batch_limit: Option<u64>,
 }
 
 fn entry(binding: u32, buf: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-    wgpu::BindGroupEntry { binding, resource: buf.as_entire_binding() }
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buf.as_entire_binding(),
+    }
 }
 
 fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -154,10 +165,7 @@ fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
 impl GpuEngine {
     /// Opens the first hardware adapter, or with `allow_software` also a CPU one (lavapipe).
     pub fn new(allow_software: bool) -> Result<GpuEngine, GpuError> {
-        let inst = instance();
-        let mut found = pollster::block_on(inst.enumerate_adapters(wgpu::Backends::all()));
-        found.sort_by_key(|a| a.get_info().device_type == wgpu::DeviceType::Cpu);
-        let adapter = found
+        let adapter = sorted_adapters()
             .into_iter()
             .find(|a| allow_software || a.get_info().device_type != wgpu::DeviceType::Cpu)
             .ok_or_else(|| {
@@ -167,6 +175,19 @@ impl GpuEngine {
                     " (hardware only; `--backend gpu` also takes a software adapter)".into()
                 })
             })?;
+        GpuEngine::open(adapter)
+    }
+
+    /// Opens the adapter at `index` of [`adapters`].
+    pub fn with_adapter(index: usize) -> Result<GpuEngine, GpuError> {
+        let adapter = sorted_adapters()
+            .into_iter()
+            .nth(index)
+            .ok_or_else(|| GpuError::NoAdapter(format!(" at index {index}")))?;
+        GpuEngine::open(adapter)
+    }
+
+    fn open(adapter: wgpu::Adapter) -> Result<GpuEngine, GpuError> {
         let summary = AdapterSummary::of(&adapter);
         let limits = adapter.limits();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
@@ -187,7 +208,9 @@ impl GpuEngine {
         }));
         let f = failure.clone();
         device.set_device_lost_callback(move |reason, message| {
-            f.lock().expect("error slot").get_or_insert(GpuError::DeviceLost(format!("{reason:?}: {message}")));
+            f.lock()
+                .expect("error slot")
+                .get_or_insert(GpuError::DeviceLost(format!("{reason:?}: {message}")));
         });
         let source = super::shaders::quarter_car_shader();
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -227,7 +250,16 @@ impl GpuEngine {
             compilation_options: Default::default(),
             cache: None,
         });
-        let engine = GpuEngine { adapter: summary, device, queue, pipeline, layout, limits, failure };
+        let engine = GpuEngine {
+            adapter: summary,
+            device,
+            queue,
+            pipeline,
+            layout,
+            limits,
+            failure,
+            batch_limit: None,
+        };
         engine.check()?;
         Ok(engine)
     }
@@ -243,17 +275,30 @@ impl GpuEngine {
     /// and the dispatch within the workgroup grid (two dimensions).
     pub fn max_batch_runs(&self) -> u64 {
         let per_run = std::mem::size_of::<RunState<f32>>() as u64;
-        let by_memory = self.limits.max_storage_buffer_binding_size as u64 / per_run;
+        let by_memory = self.limits.max_storage_buffer_binding_size / per_run;
         let per_dim = self.limits.max_compute_workgroups_per_dimension as u64;
         let by_grid = per_dim * per_dim * WORKGROUP_SIZE as u64;
-        by_memory.min(by_grid).min(1 << 22)
+        by_memory
+            .min(by_grid)
+            .min(1 << 22)
+            .min(self.batch_limit.unwrap_or(u64::MAX))
+    }
+
+    /// Caps the runs per GPU batch below what the limits allow (results do not depend on it).
+    pub fn set_batch_limit(&mut self, runs: u64) {
+        self.batch_limit = Some(runs.max(1));
     }
 
     /// Simulates runs of the plan on the GPU, in run order.
-    pub fn run_range(&self, plan: &Plan, prepared: &Prepared<f32>, runs: Range<u64>) -> Result<Vec<RunResult>, GpuError> {
+    pub fn run_range(
+        &self,
+        plan: &Plan,
+        prepared: &Prepared<f32>,
+        runs: Range<u64>,
+    ) -> Result<Vec<RunResult>, GpuError> {
         let bank = TerrainBank::new(prepared);
         let bank_bytes = std::mem::size_of_val(bank.z_m.as_slice()) as u64;
-        if bank_bytes > self.limits.max_storage_buffer_binding_size as u64 {
+        if bank_bytes > self.limits.max_storage_buffer_binding_size {
             return Err(GpuError::OutOfMemory(format!(
                 "the terrain bank ({bank_bytes} B) exceeds the adapter's storage binding limit ({} B)",
                 self.limits.max_storage_buffer_binding_size
@@ -280,14 +325,22 @@ impl GpuEngine {
         let first_design = plan.run_index(runs.start).design_id;
         let last_design = plan.run_index(runs.end - 1).design_id;
         let designs: Vec<QuarterCarParams<f32>> = (first_design..=last_design)
-            .map(|d| prepared.design(d).copied().unwrap_or_else(bytemuck::Zeroable::zeroed))
+            .map(|d| {
+                prepared
+                    .design(d)
+                    .copied()
+                    .unwrap_or_else(bytemuck::Zeroable::zeroed)
+            })
             .collect();
         let mut specs = Vec::with_capacity(n);
         let mut states = Vec::with_capacity(n);
         let mut max_steps = 0u32;
         for id in runs.clone() {
             let ix = plan.run_index(id);
-            let spec = match (&plan.designs[ix.design_id as usize].state, prepared.design(ix.design_id)) {
+            let spec = match (
+                &plan.designs[ix.design_id as usize].state,
+                prepared.design(ix.design_id),
+            ) {
                 (DesignState::Ready(model, _), Some(p)) => {
                     let terrain = &plan.terrains[ix.terrain_id as usize].terrain;
                     let speed_kmh = plan.speeds_kmh[ix.speed_index];
@@ -315,14 +368,34 @@ impl GpuEngine {
         }
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let buffer = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
-            self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+            self.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents,
+                    usage,
+                })
         };
-        let designs_buf = buffer("designs", bytemuck::cast_slice(&designs), wgpu::BufferUsages::STORAGE);
-        let specs_buf = buffer("run_specs", bytemuck::cast_slice(&specs), wgpu::BufferUsages::STORAGE);
-        let bank_buf = buffer("terrain_bank", bytemuck::cast_slice(&bank.z_m), wgpu::BufferUsages::STORAGE);
+        let designs_buf = buffer(
+            "designs",
+            bytemuck::cast_slice(&designs),
+            wgpu::BufferUsages::STORAGE,
+        );
+        let specs_buf = buffer(
+            "run_specs",
+            bytemuck::cast_slice(&specs),
+            wgpu::BufferUsages::STORAGE,
+        );
+        let bank_buf = buffer(
+            "terrain_bank",
+            bytemuck::cast_slice(&bank.z_m),
+            wgpu::BufferUsages::STORAGE,
+        );
         let states_bytes: &[u8] = bytemuck::cast_slice(&states);
-        let states_buf =
-            buffer("states", states_bytes, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC);
+        let states_buf = buffer(
+            "states",
+            states_bytes,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        );
         let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size: states_bytes.len() as u64,
@@ -331,10 +404,23 @@ impl GpuEngine {
         });
         let groups = (n as u32).div_ceil(WORKGROUP_SIZE);
         let per_dim = self.limits.max_compute_workgroups_per_dimension;
-        let (gx, gy) = if groups <= per_dim { (groups, 1) } else { (per_dim, groups.div_ceil(per_dim)) };
+        let (gx, gy) = if groups <= per_dim {
+            (groups, 1)
+        } else {
+            (per_dim, groups.div_ceil(per_dim))
+        };
         let chunk_steps = (RUN_STEPS_PER_DISPATCH / n as u64).clamp(16, 4096) as u32;
-        let chunk = Chunk { runs: n as u32, steps: chunk_steps, row_width: gx * WORKGROUP_SIZE, pad: 0 };
-        let chunk_buf = buffer("chunk", bytemuck::bytes_of(&chunk), wgpu::BufferUsages::UNIFORM);
+        let chunk = Chunk {
+            runs: n as u32,
+            steps: chunk_steps,
+            row_width: gx * WORKGROUP_SIZE,
+            pad: 0,
+        };
+        let chunk_buf = buffer(
+            "chunk",
+            bytemuck::bytes_of(&chunk),
+            wgpu::BufferUsages::UNIFORM,
+        );
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError::OutOfMemory(e.to_string()));
         }
@@ -359,29 +445,44 @@ impl GpuEngine {
                 pass.dispatch_workgroups(gx, gy, 1);
             }
             self.queue.submit([encoder.finish()]);
-            self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::DeviceLost(e.to_string()))?;
+            self.device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| GpuError::DeviceLost(e.to_string()))?;
             self.check()?;
         }
         let mut encoder = self.device.create_command_encoder(&Default::default());
         encoder.copy_buffer_to_buffer(&states_buf, 0, &readback, 0, states_bytes.len() as u64);
         self.queue.submit([encoder.finish()]);
-        let mapped: Arc<Mutex<Option<Result<(), wgpu::BufferAsyncError>>>> = Arc::new(Mutex::new(None));
+        let mapped: Arc<Mutex<Option<Result<(), wgpu::BufferAsyncError>>>> =
+            Arc::new(Mutex::new(None));
         let m = mapped.clone();
-        readback.map_async(wgpu::MapMode::Read, .., move |r| *m.lock().expect("map slot") = Some(r));
-        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::DeviceLost(e.to_string()))?;
+        readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            *m.lock().expect("map slot") = Some(r)
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::DeviceLost(e.to_string()))?;
         self.check()?;
         match mapped.lock().expect("map slot").take() {
             Some(Ok(())) => {}
             Some(Err(e)) => return Err(GpuError::Other(format!("reading results back: {e}"))),
-            None => return Err(GpuError::Other("reading results back: the map never completed".into())),
+            None => {
+                return Err(GpuError::Other(
+                    "reading results back: the map never completed".into(),
+                ))
+            }
         }
-        let view = readback.get_mapped_range(..).map_err(|e| GpuError::Other(e.to_string()))?;
+        let view = readback
+            .get_mapped_range(..)
+            .map_err(|e| GpuError::Other(e.to_string()))?;
         let finals: &[RunState<f32>] = bytemuck::cast_slice(&view);
         let results = runs
             .zip(finals.iter().zip(&specs))
             .map(|(id, (state, spec))| {
                 let design_id = plan.run_index(id).design_id;
-                let finished = prepared.design(design_id).map(|p| quarter_car_finish(p, state));
+                let finished = prepared
+                    .design(design_id)
+                    .map(|p| quarter_car_finish(p, state));
                 run_result(plan, design_id, finished, spec.steps)
             })
             .collect();

@@ -9,21 +9,33 @@ pub const QUARTER_CAR_SOURCES: [(&str, &str); 7] = [
     ("control.wgsl", include_str!("../../shaders/control.wgsl")),
     ("terrain.wgsl", include_str!("../../shaders/terrain.wgsl")),
     ("metrics.wgsl", include_str!("../../shaders/metrics.wgsl")),
-    ("quarter_car.wgsl", include_str!("../../shaders/quarter_car.wgsl")),
-    ("quarter_car_main.wgsl", include_str!("../../shaders/quarter_car_main.wgsl")),
+    (
+        "quarter_car.wgsl",
+        include_str!("../../shaders/quarter_car.wgsl"),
+    ),
+    (
+        "quarter_car_main.wgsl",
+        include_str!("../../shaders/quarter_car_main.wgsl"),
+    ),
 ];
 
 /// The quarter-car compute shader: every module concatenated, each headed by its file name.
 pub fn quarter_car_shader() -> String {
-    QUARTER_CAR_SOURCES.iter().map(|(name, src)| format!("// ---- {name}\n{src}\n")).collect()
+    QUARTER_CAR_SOURCES
+        .iter()
+        .map(|(name, src)| format!("// ---- {name}\n{src}\n"))
+        .collect()
 }
 
 /// Parses and validates a composed shader with naga (no GPU needed): the module, or the error
 /// rendered against the source.
 pub fn validate(source: &str) -> Result<naga::Module, String> {
     let module = naga::front::wgsl::parse_str(source).map_err(|e| e.emit_to_string(source))?;
-    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
-        .validate(&module)
-        .map_err(|e| e.emit_to_string(source))?;
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .map_err(|e| e.emit_to_string(source))?;
     Ok(module)
 }

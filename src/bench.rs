@@ -1,0 +1,34 @@
+//! The benchmark workload shared by `hydrogas bench` and `cargo bench`: N designs of on-off
+//! sky-hook with the ideal valve (Csky spread over 0–30 000 N s/m) on the paper's course at
+//! 40 km/h, each run integrated for a fixed number of steps.
+
+use crate::error::Result;
+use crate::study::plan::Plan;
+use crate::study::Study;
+use std::path::Path;
+
+/// A plan of `runs` runs of `steps` RK4 steps each (0.5 ms).
+pub fn bench_plan(runs: u64, steps: u32) -> Result<Plan> {
+    let text = format!(
+        r#"[study]
+name = "bench"
+seed = 1
+[simulation]
+dt_s = 0.0005
+speed_kmh = 40.0
+duration_s = {duration_s}
+[control]
+law = "skyhook-on-off"
+actuator = "ideal"
+[terrain]
+kind = "sine"
+wavelength_m = 4.0
+amplitude_m = 0.15
+waves = 7
+[sweep]
+"control.csky_ns_per_m" = {{ from = 0, to = 30000, steps = {runs} }}
+"#,
+        duration_s = steps as f64 * 0.0005
+    );
+    Plan::new(Study::parse(Path::new("<bench>"), text)?)
+}

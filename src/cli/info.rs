@@ -1,0 +1,35 @@
+//! `hydrogas info`: the GPU adapters wgpu sees and the CPU engine's resources.
+
+use super::thread_pool;
+use hydrogas::engine::gpu::adapters;
+use hydrogas::error::Result;
+
+pub fn info(threads: Option<usize>) -> Result<()> {
+    let list = adapters();
+    if list.is_empty() {
+        println!("gpu adapters: none (the GPU engine needs a Vulkan, Metal or DX12 adapter; lavapipe is one)");
+    }
+    for (i, a) in list.iter().enumerate() {
+        println!("gpu adapter {i}: {}", a.name);
+        println!(
+            "  type {}, backend {}, driver {}",
+            a.device_type, a.backend, a.driver
+        );
+        println!("  SHADER_F64 {}", if a.shader_f64 { "yes" } else { "no" });
+        println!(
+            "  max storage binding {} B, workgroups per dimension {}, invocations per workgroup {}",
+            a.max_storage_buffer_binding_size,
+            a.max_compute_workgroups_per_dimension,
+            a.max_compute_invocations_per_workgroup
+        );
+    }
+    let pool = thread_pool(threads)?;
+    println!(
+        "cpu engine: {} threads (rayon), {} runs per lane group ({} f32 lanes of {} bits)",
+        pool.current_num_threads(),
+        hydrogas::engine::cpu::LANES,
+        hydrogas::engine::cpu::LANES,
+        hydrogas::engine::cpu::LANES * 32
+    );
+    Ok(())
+}

@@ -1,0 +1,103 @@
+//! GPU engine against the CPU engine (f32) on every bundled study, and its determinism.
+//! Needs a GPU adapter (lavapipe is one): without one these tests skip with a message, unless
+//! HYDROGAS_REQUIRE_GPU=1, where they fail.
+
+use hydrogas::engine::cpu::{run_range, Prepared};
+use hydrogas::engine::gpu::GpuEngine;
+use hydrogas::engine::RunResult;
+use hydrogas::metrics::FLOAT_METRICS;
+use hydrogas::study::plan::Plan;
+use hydrogas::study::Study;
+use std::path::Path;
+
+fn engine() -> Option<GpuEngine> {
+    match GpuEngine::new(true) {
+        Ok(g) => Some(g),
+        Err(e) if std::env::var("HYDROGAS_REQUIRE_GPU").as_deref() == Ok("1") => {
+            panic!("HYDROGAS_REQUIRE_GPU=1 but no GPU engine: {e}")
+        }
+        Err(e) => {
+            eprintln!("skipping GPU test: {e} (set HYDROGAS_REQUIRE_GPU=1 to make this a failure)");
+            None
+        }
+    }
+}
+
+fn plan(name: &str) -> Plan {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("studies")
+        .join(name);
+    Plan::new(Study::load(&path).unwrap()).unwrap()
+}
+
+const BUNDLED: [&str; 2] = ["paper_csky_sweep.toml", "passive_vs_semiactive.toml"];
+
+/// Relative tolerance of continuous metrics: both engines evaluate the same f32 arithmetic, but
+/// a GPU compiler may fuse a multiply and an add or round a division differently in the last
+/// bit, and the switching control laws carry such differences through a run.
+const PARITY_RELATIVE: f64 = 1e-4;
+const PARITY_ABSOLUTE: f64 = 1e-6;
+
+/// Largest relative difference per metric; panics on any status difference or tolerance miss.
+fn compare(gpu: &[RunResult], cpu: &[RunResult]) -> Vec<(&'static str, f64)> {
+    assert_eq!(gpu.len(), cpu.len());
+    let mut worst = vec![0.0f64; FLOAT_METRICS.len()];
+    for (i, (g, c)) in gpu.iter().zip(cpu).enumerate() {
+        assert_eq!(g.status, c.status, "run {i}");
+        let (Some(gm), Some(cm)) = (g.metrics, c.metrics) else {
+            continue;
+        };
+        assert_eq!(gm.stop_contacts, cm.stop_contacts, "run {i}: stop contacts");
+        let samples = cm.samples as f64;
+        for (k, (a, b)) in gm.floats().iter().zip(cm.floats()).enumerate() {
+            let d = (a - b).abs();
+            let rel = d / b.abs().max(1e-30);
+            // Sample-count fractions move in steps of 1/samples: one threshold crossing that
+            // lands on the other side of a sample instant changes them by one sample.
+            let counted =
+                FLOAT_METRICS[k].ends_with("_fraction") && FLOAT_METRICS[k] != "sws_used_fraction";
+            let ok = rel <= PARITY_RELATIVE
+                || d <= PARITY_ABSOLUTE
+                || (counted && d <= 2.0 / samples + 1e-12);
+            assert!(
+                ok,
+                "run {i} {}: gpu {a} vs cpu {b} (relative {rel:.2e})",
+                FLOAT_METRICS[k]
+            );
+            if d > PARITY_ABSOLUTE && !(counted && rel > PARITY_RELATIVE) {
+                worst[k] = worst[k].max(rel);
+            }
+        }
+    }
+    FLOAT_METRICS.iter().copied().zip(worst).collect()
+}
+
+#[test]
+fn gpu_matches_cpu_f32_on_every_bundled_study() {
+    let Some(gpu) = engine() else { return };
+    for name in BUNDLED {
+        let plan = plan(name);
+        let prepared = Prepared::<f32>::new(&plan);
+        let cpu = run_range(&plan, &prepared, 0..plan.runs());
+        let g = gpu.run_range(&plan, &prepared, 0..plan.runs()).unwrap();
+        for (metric, rel) in compare(&g, &cpu) {
+            eprintln!("{name}: {metric:<26} largest relative difference {rel:.2e}");
+        }
+    }
+}
+
+#[test]
+fn gpu_output_is_identical_across_runs_and_batch_sizes() {
+    let Some(mut gpu) = engine() else { return };
+    let plan = plan("paper_csky_sweep.toml");
+    let prepared = Prepared::<f32>::new(&plan);
+    let a = gpu.run_range(&plan, &prepared, 0..plan.runs()).unwrap();
+    let b = gpu.run_range(&plan, &prepared, 0..plan.runs()).unwrap();
+    assert_eq!(a, b, "two identical GPU runs differ");
+    gpu.set_batch_limit(37);
+    let c = gpu.run_range(&plan, &prepared, 0..plan.runs()).unwrap();
+    assert_eq!(a, c, "batch size changed GPU results");
+    // A sub-range is the same rows as in the whole.
+    let d = gpu.run_range(&plan, &prepared, 50..90).unwrap();
+    assert_eq!(&a[50..90], &d[..]);
+}
