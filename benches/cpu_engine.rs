@@ -3,7 +3,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use hydrogas::engine::cpu::{run_range, Prepared};
-use hydrogas::real::Real;
+use hydrogas::real::Scalar;
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use std::path::Path;
@@ -13,7 +13,7 @@ fn paper_plan() -> Plan {
     Plan::new(Study::load(&path).expect("bundled study")).expect("valid plan")
 }
 
-fn bench_precision<R: Real>(c: &mut Criterion, plan: &Plan) {
+fn bench_precision<R: Scalar>(c: &mut Criterion, plan: &Plan) {
     let prepared = Prepared::<R>::new(plan);
     let runs = 0..plan.runs();
     let run_steps: u64 = run_range(plan, &prepared, runs.clone())

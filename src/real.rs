@@ -1,15 +1,41 @@
-//! The floating-point type the engines are generic over: `f32` (default, the GPU's precision)
-//! and `f64` (the reference). One source compiles to both, as rapier does.
+//! The number types the model is generic over: `f32` (the GPU's precision), `f64` (the
+//! reference), and [`F32x8`], eight f32 runs side by side so that the compiler vectorises the
+//! CPU engine across runs. One source serves all three, as rapier does for f32/f64: value
+//! comparisons give a [`Real::Mask`] and branches are [`Real::select`]s, so a lane computes
+//! exactly what the scalar f32 model computes.
 
 use std::fmt::Debug;
-use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
-/// Arithmetic the model needs, implemented for `f32` and `f64` with the same operation order.
+/// Per-lane booleans: `bool` for scalars, one flag per lane for [`F32x8`].
+pub trait Mask:
+    Copy + Debug + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self>
+{
+    fn splat(v: bool) -> Self;
+    /// True if any lane is set (lets the model skip work no lane needs).
+    fn any(self) -> bool;
+    fn lane(self, i: usize) -> bool;
+}
+
+/// Per-lane counters: `u32` for scalars (the shaders' u32), one per lane for [`F32x8`].
+pub trait Count: Copy + Debug + Default + Send + Sync + 'static {
+    type Mask: Mask;
+    fn splat(v: u32) -> Self;
+    /// Adds one in the lanes where `m` is set.
+    fn increment(self, m: Self::Mask) -> Self;
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// Lanes whose value is not zero.
+    fn nonzero(self) -> Self::Mask;
+    /// Lanes where `step < self`.
+    fn above(self, step: u32) -> Self::Mask;
+    fn lane(self, i: usize) -> u32;
+}
+
+/// Arithmetic the model needs, with the same operation order for every implementation.
 pub trait Real:
     Copy
     + Debug
     + Default
-    + PartialOrd
     + Send
     + Sync
     + Add<Output = Self>
@@ -17,15 +43,18 @@ pub trait Real:
     + Mul<Output = Self>
     + Div<Output = Self>
     + Neg<Output = Self>
-    + AddAssign
     + 'static
 {
+    type Mask: Mask;
+    type Count: Count<Mask = Self::Mask>;
     const ZERO: Self;
     const ONE: Self;
     /// Short name written to output metadata (`"f32"` or `"f64"`).
     const NAME: &'static str;
+    /// The value in every lane.
     fn from_f64(v: f64) -> Self;
-    fn to_f64(self) -> f64;
+    /// The value of lane `i` (the scalar itself for f32 and f64).
+    fn lane(self, i: usize) -> f64;
     fn sqrt(self) -> Self;
     fn abs(self) -> Self;
     /// x^e for x > 0 as computed by the model: libm for f64 (the reference), and for f32 the
@@ -34,28 +63,92 @@ pub trait Real:
     /// tanh as computed by the model: libm for f64; for f32 the shaders' `model_tanh`,
     /// 1 − 2/(2^(2x log2 e) + 1).
     fn model_tanh(self) -> Self;
-    fn is_finite(self) -> bool;
-    fn min(self, o: Self) -> Self;
-    fn max(self, o: Self) -> Self;
+    fn floor(self) -> Self;
+    fn lt(self, o: Self) -> Self::Mask;
+    fn le(self, o: Self) -> Self::Mask;
+    fn gt(self, o: Self) -> Self::Mask {
+        o.lt(self)
+    }
+    fn ge(self, o: Self) -> Self::Mask {
+        o.le(self)
+    }
+    /// `a` where `m` is set, else `b` (WGSL's `select(b, a, m)`).
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// Finite (neither NaN nor ±inf): |x| ≤ the largest finite value, as the shaders test it.
+    fn is_finite(self) -> Self::Mask;
+    /// `o` where `o < self`, else `self`: WGSL's min for numbers (NaN aside).
+    fn min(self, o: Self) -> Self {
+        Self::select(o.lt(self), o, self)
+    }
+    fn max(self, o: Self) -> Self {
+        Self::select(self.lt(o), o, self)
+    }
     /// `clamp(x, lo, hi)` as `min(max(x, lo), hi)` (WGSL's definition).
     fn clamp(self, lo: Self, hi: Self) -> Self {
         self.max(lo).min(hi)
     }
     /// `sign(x)`: −1, 0 or +1 (WGSL's definition).
     fn sign(self) -> Self {
-        if self > Self::ZERO {
-            Self::ONE
-        } else if self < Self::ZERO {
-            -Self::ONE
+        Self::select(
+            self.gt(Self::ZERO),
+            Self::ONE,
+            Self::select(self.lt(Self::ZERO), -Self::ONE, Self::ZERO),
+        )
+    }
+}
+
+impl Mask for bool {
+    #[inline(always)]
+    fn splat(v: bool) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        self
+    }
+    #[inline(always)]
+    fn lane(self, _: usize) -> bool {
+        self
+    }
+}
+
+impl Count for u32 {
+    type Mask = bool;
+    #[inline(always)]
+    fn splat(v: u32) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn increment(self, m: bool) -> Self {
+        self + m as u32
+    }
+    #[inline(always)]
+    fn select(m: bool, a: Self, b: Self) -> Self {
+        if m {
+            a
         } else {
-            Self::ZERO
+            b
         }
+    }
+    #[inline(always)]
+    fn nonzero(self) -> bool {
+        self != 0
+    }
+    #[inline(always)]
+    fn above(self, step: u32) -> bool {
+        step < self
+    }
+    #[inline(always)]
+    fn lane(self, _: usize) -> u32 {
+        self
     }
 }
 
 macro_rules! impl_real {
     ($t:ty, $name:expr, $pow:expr, $tanh:expr) => {
         impl Real for $t {
+            type Mask = bool;
+            type Count = u32;
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
             const NAME: &'static str = $name;
@@ -64,7 +157,7 @@ macro_rules! impl_real {
                 v as $t
             }
             #[inline(always)]
-            fn to_f64(self) -> f64 {
+            fn lane(self, _: usize) -> f64 {
                 self as f64
             }
             #[inline(always)]
@@ -84,28 +177,199 @@ macro_rules! impl_real {
                 $tanh(self)
             }
             #[inline(always)]
+            fn floor(self) -> Self {
+                <$t>::floor(self)
+            }
+            #[inline(always)]
+            fn lt(self, o: Self) -> bool {
+                self < o
+            }
+            #[inline(always)]
+            fn le(self, o: Self) -> bool {
+                self <= o
+            }
+            #[inline(always)]
+            fn select(m: bool, a: Self, b: Self) -> Self {
+                if m {
+                    a
+                } else {
+                    b
+                }
+            }
+            #[inline(always)]
             fn is_finite(self) -> bool {
-                <$t>::is_finite(self)
-            }
-            #[inline(always)]
-            fn min(self, o: Self) -> Self {
-                <$t>::min(self, o)
-            }
-            #[inline(always)]
-            fn max(self, o: Self) -> Self {
-                <$t>::max(self, o)
+                self.abs() <= <$t>::MAX
             }
         }
     };
 }
 
-impl_real!(
-    f32,
-    "f32",
-    |x: f32, e: f32| model_exp2_f32(e * model_log2_f32(x)),
-    |x: f32| 1.0 - 2.0 / (model_exp2_f32(2.0 * x * LOG2_E as f32) + 1.0)
-);
+impl_real!(f32, "f32", model_pow_f32, model_tanh_f32);
 impl_real!(f64, "f64", f64::powf, f64::tanh);
+
+/// One run per value: `f32` and `f64`.
+pub trait Scalar: Real<Mask = bool, Count = u32> {}
+impl Scalar for f32 {}
+impl Scalar for f64 {}
+
+/// Number of runs in one [`F32x8`].
+pub const LANES: usize = 8;
+
+/// Eight f32 lanes, each an independent run; every operation is lane by lane.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct F32x8(pub [f32; LANES]);
+
+/// A flag per lane of [`F32x8`], as all-ones or zero words (what vector compares produce).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct M32x8(pub [u32; LANES]);
+
+/// A counter per lane of [`F32x8`].
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct U32x8(pub [u32; LANES]);
+
+#[inline(always)]
+fn lanes<U>(f: impl Fn(usize) -> U) -> [U; LANES] {
+    std::array::from_fn(f)
+}
+
+macro_rules! lane_binop {
+    ($tr:ident, $m:ident, $ty:ty, $op:tt) => {
+        impl std::ops::$tr for $ty {
+            type Output = $ty;
+            #[inline(always)]
+            fn $m(self, o: $ty) -> $ty {
+                Self(lanes(|i| self.0[i] $op o.0[i]))
+            }
+        }
+    };
+}
+
+lane_binop!(Add, add, F32x8, +);
+lane_binop!(Sub, sub, F32x8, -);
+lane_binop!(Mul, mul, F32x8, *);
+lane_binop!(Div, div, F32x8, /);
+lane_binop!(BitAnd, bitand, M32x8, &);
+lane_binop!(BitOr, bitor, M32x8, |);
+
+impl Neg for F32x8 {
+    type Output = F32x8;
+    #[inline(always)]
+    fn neg(self) -> F32x8 {
+        F32x8(lanes(|i| -self.0[i]))
+    }
+}
+
+impl Not for M32x8 {
+    type Output = M32x8;
+    #[inline(always)]
+    fn not(self) -> M32x8 {
+        M32x8(lanes(|i| !self.0[i]))
+    }
+}
+
+#[inline(always)]
+fn flag(b: bool) -> u32 {
+    (b as u32).wrapping_neg()
+}
+
+impl Mask for M32x8 {
+    #[inline(always)]
+    fn splat(v: bool) -> Self {
+        M32x8([flag(v); LANES])
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        self.0.iter().fold(0, |a, &b| a | b) != 0
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> bool {
+        self.0[i] != 0
+    }
+}
+
+impl Count for U32x8 {
+    type Mask = M32x8;
+    #[inline(always)]
+    fn splat(v: u32) -> Self {
+        U32x8([v; LANES])
+    }
+    #[inline(always)]
+    fn increment(self, m: M32x8) -> Self {
+        U32x8(lanes(|i| self.0[i] + (m.0[i] & 1)))
+    }
+    #[inline(always)]
+    fn select(m: M32x8, a: Self, b: Self) -> Self {
+        U32x8(lanes(|i| (a.0[i] & m.0[i]) | (b.0[i] & !m.0[i])))
+    }
+    #[inline(always)]
+    fn nonzero(self) -> M32x8 {
+        M32x8(lanes(|i| flag(self.0[i] != 0)))
+    }
+    #[inline(always)]
+    fn above(self, step: u32) -> M32x8 {
+        M32x8(lanes(|i| flag(step < self.0[i])))
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> u32 {
+        self.0[i]
+    }
+}
+
+impl Real for F32x8 {
+    type Mask = M32x8;
+    type Count = U32x8;
+    const ZERO: Self = F32x8([0.0; LANES]);
+    const ONE: Self = F32x8([1.0; LANES]);
+    const NAME: &'static str = "f32";
+    #[inline(always)]
+    fn from_f64(v: f64) -> Self {
+        F32x8([v as f32; LANES])
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> f64 {
+        self.0[i] as f64
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        F32x8(lanes(|i| self.0[i].sqrt()))
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        F32x8(lanes(|i| self.0[i].abs()))
+    }
+    #[inline(always)]
+    fn model_pow(self, e: Self) -> Self {
+        F32x8(lanes(|i| model_pow_f32(self.0[i], e.0[i])))
+    }
+    #[inline(always)]
+    fn model_tanh(self) -> Self {
+        F32x8(lanes(|i| model_tanh_f32(self.0[i])))
+    }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        F32x8(lanes(|i| self.0[i].floor()))
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> M32x8 {
+        M32x8(lanes(|i| flag(self.0[i] < o.0[i])))
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> M32x8 {
+        M32x8(lanes(|i| flag(self.0[i] <= o.0[i])))
+    }
+    #[inline(always)]
+    fn select(m: M32x8, a: Self, b: Self) -> Self {
+        F32x8(lanes(|i| {
+            f32::from_bits((a.0[i].to_bits() & m.0[i]) | (b.0[i].to_bits() & !m.0[i]))
+        }))
+    }
+    #[inline(always)]
+    fn is_finite(self) -> M32x8 {
+        M32x8(lanes(|i| flag(self.0[i].abs() <= f32::MAX)))
+    }
+}
 
 /// Kahan compensated sum, so f32 sums over 10^5–10^6 steps keep f32 accuracy: `compensation`
 /// carries the rounding error of the last addition into the next one (Kahan 1965). The terms
@@ -126,6 +390,14 @@ impl<R: Real> KahanSum<R> {
         self.compensation = (t - self.sum) - y;
         self.sum = t;
     }
+    /// Adds `x` in the lanes where `m` is set.
+    #[inline(always)]
+    pub fn add_where(&mut self, x: R, m: R::Mask) {
+        let y = x - self.compensation;
+        let t = self.sum + y;
+        self.compensation = R::select(m, (t - self.sum) - y, self.compensation);
+        self.sum = R::select(m, t, self.sum);
+    }
     /// The sum, corrected by the last addition's error.
     pub fn value(&self) -> R {
         self.sum - self.compensation
@@ -141,12 +413,11 @@ pub const LOG2_E: f64 = std::f64::consts::LOG2_E;
 #[inline(always)]
 pub fn model_log2_f32(x: f32) -> f32 {
     let bits = x.to_bits();
-    let mut e = ((bits >> 23) & 0xff) as i32 - 127;
-    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
-    if m > std::f32::consts::SQRT_2 {
-        m *= 0.5;
-        e += 1;
-    }
+    let e0 = ((bits >> 23) & 0xff) as i32 - 127;
+    let m0 = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    let high = m0 > std::f32::consts::SQRT_2;
+    let m = if high { m0 * 0.5 } else { m0 };
+    let e = if high { e0 + 1 } else { e0 };
     let t = (m - 1.0) / (m + 1.0);
     let t2 = t * t;
     let series = 1.0 + t2 * (1.0 / 3.0 + t2 * (1.0 / 5.0 + t2 * (1.0 / 7.0 + t2 * (1.0 / 9.0))));
@@ -167,4 +438,16 @@ pub fn model_exp2_f32(y: f32) -> f32 {
                     + g * (1.0 / 24.0
                         + g * (1.0 / 120.0 + g * (1.0 / 720.0 + g * (1.0 / 5040.0)))))));
     poly * f32::from_bits(((k as i32 + 127) as u32) << 23)
+}
+
+/// x^e = 2^(e log2 x) for x > 0: the shaders' `model_pow`.
+#[inline(always)]
+pub fn model_pow_f32(x: f32, e: f32) -> f32 {
+    model_exp2_f32(e * model_log2_f32(x))
+}
+
+/// tanh x = 1 − 2/(2^(2x log2 e) + 1): the shaders' `model_tanh`.
+#[inline(always)]
+pub fn model_tanh_f32(x: f32) -> f32 {
+    1.0 - 2.0 / (model_exp2_f32(2.0 * x * LOG2_E as f32) + 1.0)
 }

@@ -5,7 +5,7 @@ use hydrogas::engine::cpu::{run_one, Prepared};
 use hydrogas::engine::Precision;
 use hydrogas::error::Result;
 use hydrogas::metrics::FLOAT_METRICS;
-use hydrogas::real::Real;
+use hydrogas::real::Scalar;
 use hydrogas::study::plan::{DesignState, Plan};
 use hydrogas::study::Study;
 use std::path::Path;
@@ -102,7 +102,7 @@ pub fn check(study_path: &Path, precision: Precision, threads: Option<usize>) ->
 }
 
 /// Single-thread run-steps per second of one run of the plan.
-fn calibrate<R: Real>(plan: &Plan, run_id: u64) -> f64 {
+fn calibrate<R: Scalar>(plan: &Plan, run_id: u64) -> f64 {
     let prepared = Prepared::<R>::new(plan);
     let start = Instant::now();
     let r = run_one(plan, &prepared, run_id);

@@ -6,7 +6,7 @@ use hydrogas::engine::gpu::GpuEngine;
 use hydrogas::engine::{Precision, RunResult, Status};
 use hydrogas::error::{Error, Result};
 use hydrogas::output::arrow::{record_batch, schema, ArrowFile, Provenance};
-use hydrogas::real::Real;
+use hydrogas::real::Scalar;
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use std::path::Path;
@@ -138,7 +138,7 @@ pub struct Summary {
 }
 
 /// Runs one batch on the chosen engine; under `auto` a GPU failure reruns the batch on the CPU.
-pub fn run_batch<R: Real>(
+pub fn run_batch<R: Scalar>(
     plan: &Plan,
     engine: &Engine,
     prepared: &Prepared<R>,
@@ -164,7 +164,7 @@ pub fn run_batch<R: Real>(
     }
 }
 
-fn write_all<R: Real>(
+fn write_all<R: Scalar>(
     plan: &Plan,
     output: &Path,
     provenance: &Provenance,

@@ -4,7 +4,7 @@
 use super::{RunResult, Status};
 use crate::metrics::Metrics;
 use crate::model::quarter_car::{simulate_quarter_car, QuarterCarParams, Road, RunEnd};
-use crate::real::Real;
+use crate::real::Scalar;
 use crate::study::plan::{DesignState, Plan};
 use crate::terrain::Profile;
 use rayon::prelude::*;
@@ -16,7 +16,7 @@ pub struct Prepared<R> {
     profiles: Vec<Profile<R>>,
 }
 
-impl<R: Real> Prepared<R> {
+impl<R: Scalar> Prepared<R> {
     pub fn new(plan: &Plan) -> Self {
         let designs = plan
             .designs
@@ -82,7 +82,7 @@ pub fn run_result(
 pub const LANES: usize = 1;
 
 /// Simulates one run of the plan.
-pub fn run_one<R: Real>(plan: &Plan, prepared: &Prepared<R>, run_id: u64) -> RunResult {
+pub fn run_one<R: Scalar>(plan: &Plan, prepared: &Prepared<R>, run_id: u64) -> RunResult {
     let ix = plan.run_index(run_id);
     let (model, params) = match (
         &plan.designs[ix.design_id as usize].state,
@@ -114,7 +114,11 @@ pub fn run_one<R: Real>(plan: &Plan, prepared: &Prepared<R>, run_id: u64) -> Run
 }
 
 /// Simulates a range of runs in parallel on the current rayon pool, in run order.
-pub fn run_range<R: Real>(plan: &Plan, prepared: &Prepared<R>, runs: Range<u64>) -> Vec<RunResult> {
+pub fn run_range<R: Scalar>(
+    plan: &Plan,
+    prepared: &Prepared<R>,
+    runs: Range<u64>,
+) -> Vec<RunResult> {
     runs.into_par_iter()
         .map(|id| run_one(plan, prepared, id))
         .collect()

@@ -482,7 +482,7 @@ impl GpuEngine {
                 let design_id = plan.run_index(id).design_id;
                 let finished = prepared
                     .design(design_id)
-                    .map(|p| quarter_car_finish(p, state));
+                    .map(|p| quarter_car_finish(p, state, 0));
                 run_result(plan, design_id, finished, spec.steps)
             })
             .collect();

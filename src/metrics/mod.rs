@@ -1,107 +1,123 @@
 //! Per-run metrics (DESIGN §3.7), accumulated once per step while the run integrates, with
 //! compensated sums so f32 results over 10^5 steps keep f32 accuracy.
 
-use crate::real::{KahanSum, Real};
+use crate::real::{Count, KahanSum, Real};
 
 /// What one step reports to the accumulator (at the state the step starts from).
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Sample<R> {
+#[derive(Clone, Copy, Debug)]
+pub struct Sample<R: Real> {
     /// Vertical acceleration at the seat (quarter-car: sprung mass), m/s².
     pub accel_mps2: R,
     /// Travel from static, positive in bump, m.
     pub travel_from_static_m: R,
-    pub stop_contact: bool,
+    pub stop_contact: R::Mask,
     /// Contact force, N (0 when airborne).
     pub contact_force_n: R,
     /// Power dissipated by the damper, F_d δ̇ ≥ 0, W.
     pub damper_power_w: R,
     pub damper_dp_pa: R,
     pub gas_pressure_pa: R,
-    pub valve_saturated: bool,
+    pub valve_saturated: R::Mask,
 }
 
 /// Running sums, extrema and counters of one run (the shaders' `Accumulator`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]
-pub struct Accumulator<R> {
-    samples: u32,
+pub struct Accumulator<R: Real> {
+    samples: R::Count,
     accel_sq: KahanSum<R>,
     accel_peak: R,
     travel_max: R,
     travel_min: R,
     travel_sq: KahanSum<R>,
-    stop_contacts: u32,
-    stop_samples: u32,
-    in_contact: u32,
+    stop_contacts: R::Count,
+    stop_samples: R::Count,
+    in_contact: R::Count,
     contact_dev_sq: KahanSum<R>,
-    airborne_samples: u32,
+    airborne_samples: R::Count,
     power: KahanSum<R>,
     dp_max: R,
     pressure_max: R,
-    saturated_samples: u32,
+    saturated_samples: R::Count,
 }
 
 impl<R: Real> Accumulator<R> {
-    /// Adds one step's sample; `static_contact_force_n` is the contact force at rest.
+    /// Adds one step's sample in the lanes where `m` is set; `static_contact_force_n` is the
+    /// contact force at rest.
     #[inline(always)]
-    pub fn sample(&mut self, s: &Sample<R>, static_contact_force_n: R) {
-        self.samples += 1;
-        self.accel_sq.add(s.accel_mps2 * s.accel_mps2);
-        self.accel_peak = self.accel_peak.max(s.accel_mps2.abs());
-        self.travel_max = self.travel_max.max(s.travel_from_static_m);
-        self.travel_min = self.travel_min.min(s.travel_from_static_m);
+    pub fn sample(&mut self, s: &Sample<R>, static_contact_force_n: R, m: R::Mask) {
+        self.samples = self.samples.increment(m);
+        self.accel_sq.add_where(s.accel_mps2 * s.accel_mps2, m);
+        self.accel_peak = R::select(m, self.accel_peak.max(s.accel_mps2.abs()), self.accel_peak);
+        self.travel_max = R::select(
+            m,
+            self.travel_max.max(s.travel_from_static_m),
+            self.travel_max,
+        );
+        self.travel_min = R::select(
+            m,
+            self.travel_min.min(s.travel_from_static_m),
+            self.travel_min,
+        );
         self.travel_sq
-            .add(s.travel_from_static_m * s.travel_from_static_m);
-        if s.stop_contact {
-            self.stop_samples += 1;
-            if self.in_contact == 0 {
-                self.stop_contacts += 1;
-            }
-        }
-        self.in_contact = s.stop_contact as u32;
+            .add_where(s.travel_from_static_m * s.travel_from_static_m, m);
+        let contact = m & s.stop_contact;
+        self.stop_samples = self.stop_samples.increment(contact);
+        self.stop_contacts = self
+            .stop_contacts
+            .increment(contact & !self.in_contact.nonzero());
+        self.in_contact = R::Count::select(
+            m,
+            R::Count::select(s.stop_contact, R::Count::splat(1), R::Count::splat(0)),
+            self.in_contact,
+        );
         let dev = s.contact_force_n - static_contact_force_n;
-        self.contact_dev_sq.add(dev * dev);
-        if s.contact_force_n <= R::ZERO {
-            self.airborne_samples += 1;
-        }
-        self.power.add(s.damper_power_w);
-        self.dp_max = self.dp_max.max(s.damper_dp_pa);
-        self.pressure_max = self.pressure_max.max(s.gas_pressure_pa);
-        if s.valve_saturated {
-            self.saturated_samples += 1;
-        }
+        self.contact_dev_sq.add_where(dev * dev, m);
+        self.airborne_samples = self
+            .airborne_samples
+            .increment(m & s.contact_force_n.le(R::ZERO));
+        self.power.add_where(s.damper_power_w, m);
+        self.dp_max = R::select(m, self.dp_max.max(s.damper_dp_pa), self.dp_max);
+        self.pressure_max = R::select(
+            m,
+            self.pressure_max.max(s.gas_pressure_pa),
+            self.pressure_max,
+        );
+        self.saturated_samples = self.saturated_samples.increment(m & s.valve_saturated);
     }
 
-    /// Closes the run: `static_travel_m` and `travel_max_m` give the room in bump and rebound.
+    /// Closes lane `lane` of the run: `static_travel_m` and `travel_max_m` give the room in bump
+    /// and rebound.
     pub fn finish(
         &self,
+        lane: usize,
         static_travel_m: f64,
         travel_max_m: f64,
         static_contact_force_n: f64,
     ) -> Metrics {
-        let n = self.samples.max(1) as f64;
-        let frac = |count: u32| count as f64 / n;
-        let bump = self.travel_max.to_f64();
-        let rebound = -self.travel_min.to_f64();
+        let n = self.samples.lane(lane).max(1) as f64;
+        let frac = |count: R::Count| count.lane(lane) as f64 / n;
+        let bump = self.travel_max.lane(lane);
+        let rebound = -self.travel_min.lane(lane);
         Metrics {
-            accel_rms_mps2: (self.accel_sq.value().to_f64() / n).sqrt(),
-            accel_peak_mps2: self.accel_peak.to_f64(),
+            accel_rms_mps2: (self.accel_sq.value().lane(lane) / n).sqrt(),
+            accel_peak_mps2: self.accel_peak.lane(lane),
             sws_bump_max_m: bump,
             sws_rebound_max_m: rebound,
             sws_range_m: bump + rebound,
-            sws_rms_m: (self.travel_sq.value().to_f64() / n).sqrt(),
+            sws_rms_m: (self.travel_sq.value().lane(lane) / n).sqrt(),
             sws_used_fraction: (bump / (travel_max_m - static_travel_m))
                 .max(rebound / static_travel_m),
-            stop_contacts: self.stop_contacts,
+            stop_contacts: self.stop_contacts.lane(lane),
             stop_time_fraction: frac(self.stop_samples),
-            contact_force_rms_ratio: (self.contact_dev_sq.value().to_f64() / n).sqrt()
+            contact_force_rms_ratio: (self.contact_dev_sq.value().lane(lane) / n).sqrt()
                 / static_contact_force_n,
             airborne_fraction: frac(self.airborne_samples),
-            damper_power_mean_w: self.power.value().to_f64() / n,
-            damper_dp_max_pa: self.dp_max.to_f64(),
-            gas_pressure_max_pa: self.pressure_max.to_f64(),
+            damper_power_mean_w: self.power.value().lane(lane) / n,
+            damper_dp_max_pa: self.dp_max.lane(lane),
+            gas_pressure_max_pa: self.pressure_max.lane(lane),
             valve_saturated_fraction: frac(self.saturated_samples),
-            samples: self.samples,
+            samples: self.samples.lane(lane),
         }
     }
 }

@@ -3,7 +3,7 @@
 //! opening. v_s: hull velocity, v_u: wheel velocity, v_rel = v_s − v_u, a_s: hull acceleration.
 
 use crate::model::hsu::{damper_force_n, kinematics, valve_opening_for_force, HsuParams};
-use crate::real::Real;
+use crate::real::{Count, Real};
 use crate::study::spec::{Actuator, Control, Law};
 
 /// Control laws as the u32 codes the parameter structs carry (shared with the shaders).
@@ -73,22 +73,22 @@ impl<R: Real> ControlParams<R> {
 /// dissipative there), else 0 (Karnopp 1974).
 #[inline(always)]
 pub fn skyhook_coefficient<R: Real>(c: &ControlParams<R>, v_s: R, v_rel: R) -> R {
-    if v_s * v_rel > R::ZERO {
-        c.csky_ns_per_m * v_s / v_rel
-    } else {
-        R::ZERO
-    }
+    R::select(
+        (v_s * v_rel).gt(R::ZERO),
+        c.csky_ns_per_m * v_s / v_rel,
+        R::ZERO,
+    )
 }
 
 /// Ground-hook coefficient: −Cgnd v_u / v_rel where v_u v_rel < 0 (wheel force −Cgnd v_u), else 0
 /// (Valášek 1997).
 #[inline(always)]
 pub fn groundhook_coefficient<R: Real>(c: &ControlParams<R>, v_u: R, v_rel: R) -> R {
-    if v_u * v_rel < R::ZERO {
-        -c.cground_ns_per_m * v_u / v_rel
-    } else {
-        R::ZERO
-    }
+    R::select(
+        (v_u * v_rel).lt(R::ZERO),
+        -c.cground_ns_per_m * v_u / v_rel,
+        R::ZERO,
+    )
 }
 
 /// Desired damping coefficient c ≥ 0, N s/m, of each law:
@@ -104,13 +104,11 @@ pub fn desired_damping_ns_per_m<R: Real>(c: &ControlParams<R>, v_s: R, v_u: R, a
     let v_rel = v_s - v_u;
     match c.law {
         LAW_PASSIVE => R::ZERO,
-        LAW_SKYHOOK_ON_OFF => {
-            if v_s * v_rel > R::ZERO {
-                skyhook_coefficient(c, v_s, v_rel)
-            } else {
-                c.c_min_ns_per_m
-            }
-        }
+        LAW_SKYHOOK_ON_OFF => R::select(
+            (v_s * v_rel).gt(R::ZERO),
+            skyhook_coefficient(c, v_s, v_rel),
+            c.c_min_ns_per_m,
+        ),
         LAW_SKYHOOK_CONTINUOUS => {
             skyhook_coefficient(c, v_s, v_rel).clamp(c.c_min_ns_per_m, c.c_max_ns_per_m)
         }
@@ -120,25 +118,19 @@ pub fn desired_damping_ns_per_m<R: Real>(c: &ControlParams<R>, v_s: R, v_u: R, a
         LAW_HYBRID => (c.hybrid_alpha * skyhook_coefficient(c, v_s, v_rel)
             + (R::ONE - c.hybrid_alpha) * groundhook_coefficient(c, v_u, v_rel))
         .clamp(c.c_min_ns_per_m, c.c_max_ns_per_m),
-        LAW_ADD => {
-            if a_s * v_rel > R::ZERO {
-                c.c_max_ns_per_m
-            } else {
-                c.c_min_ns_per_m
-            }
-        }
+        LAW_ADD => R::select(
+            (a_s * v_rel).gt(R::ZERO),
+            c.c_max_ns_per_m,
+            c.c_min_ns_per_m,
+        ),
         _ => {
             let alpha = c.sh_add_crossover_rad_per_s;
-            let switch = if a_s * a_s <= alpha * alpha * v_s * v_s {
-                v_s * v_rel
-            } else {
-                a_s * v_rel
-            };
-            if switch > R::ZERO {
-                c.c_max_ns_per_m
-            } else {
-                c.c_min_ns_per_m
-            }
+            let switch = R::select(
+                (a_s * a_s).le(alpha * alpha * v_s * v_s),
+                v_s * v_rel,
+                a_s * v_rel,
+            );
+            R::select(switch.gt(R::ZERO), c.c_max_ns_per_m, c.c_min_ns_per_m)
         }
     }
 }
@@ -146,7 +138,7 @@ pub fn desired_damping_ns_per_m<R: Real>(c: &ControlParams<R>, v_s: R, v_u: R, a
 /// Controller memory carried from step to step (the shaders' `ControllerState`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]
-pub struct ControllerState<R> {
+pub struct ControllerState<R: Real> {
     /// Opening held for this step (ideal actuator, passive) or the commanded opening (PID).
     pub u_cmd: R,
     /// ∫e dt of the PID.
@@ -154,7 +146,7 @@ pub struct ControllerState<R> {
     /// Error at the previous PID sample.
     pub error_prev: R,
     /// 1 when the last command was clipped at 0 or 1.
-    pub saturated: u32,
+    pub saturated: R::Count,
 }
 
 /// One controller update at a step (the valve opening for `ideal`/`passive`, or the PID's
@@ -177,9 +169,16 @@ pub fn control_update<R: Real>(
     v_u: R,
     a_s: R,
 ) {
+    let saturated = |u: R| {
+        R::Count::select(
+            u.le(R::ZERO) | u.ge(R::ONE),
+            R::Count::splat(1),
+            R::Count::splat(0),
+        )
+    };
     if c.law == LAW_PASSIVE {
         state.u_cmd = c.u_passive;
-        state.saturated = (c.u_passive <= R::ZERO || c.u_passive >= R::ONE) as u32;
+        state.saturated = saturated(c.u_passive);
         return;
     }
     let v_rel = v_s - v_u;
@@ -191,7 +190,7 @@ pub fn control_update<R: Real>(
             let flow_m3ps = hsu.piston_area_m2 * kin.motion_ratio * travel_rate_mps;
             let (u, u_raw) = valve_opening_for_force(hsu, flow_m3ps, kin.motion_ratio, force_des_n);
             state.u_cmd = u;
-            state.saturated = (u_raw <= R::ZERO || u_raw >= R::ONE) as u32;
+            state.saturated = saturated(u_raw);
         }
         _ => {
             if step % c.pid_sample_steps != 0 {
@@ -207,13 +206,11 @@ pub fn control_update<R: Real>(
             let integral = state.integral_s + error * c.pid_sample_period_s;
             let u_raw = c.u_ff + c.kp * error + c.ki_per_s * integral + c.kd_s * derivative;
             let winding_up =
-                (u_raw >= R::ONE && error > R::ZERO) || (u_raw <= R::ZERO && error < R::ZERO);
-            if !winding_up {
-                state.integral_s = integral;
-            }
+                (u_raw.ge(R::ONE) & error.gt(R::ZERO)) | (u_raw.le(R::ZERO) & error.lt(R::ZERO));
+            state.integral_s = R::select(winding_up, state.integral_s, integral);
             state.error_prev = error;
             state.u_cmd = u_raw.clamp(R::ZERO, R::ONE);
-            state.saturated = (u_raw <= R::ZERO || u_raw >= R::ONE) as u32;
+            state.saturated = saturated(u_raw);
         }
     }
 }

@@ -3,7 +3,7 @@
 //! seal friction (DESIGN §3.1, after Solomon & Padmanabhan 2011, §2). Travel δ is measured
 //! from full rebound, positive in bump; forces are positive when they push the hull up.
 
-use crate::real::Real;
+use crate::real::{Mask, Real};
 use crate::study::spec::{DamperKind, SpringKind, Suspension};
 
 /// Orifice conductance g = C_d A sqrt(2/ρ), so that Q = g sqrt(Δp) (paper Eq. 5).
@@ -193,11 +193,7 @@ pub fn spring_force_n<R: Real>(p: &HsuParams<R>, travel_m: R, kin: &Kinematics<R
 /// g_v(u) = g_v,min + u (g_v,max − g_v,min) in parallel, then in series with the port.
 #[inline(always)]
 pub fn damper_conductance<R: Real>(p: &HsuParams<R>, flow_m3ps: R, valve_opening: R) -> R {
-    let g_check = if flow_m3ps > R::ZERO {
-        p.g_bump
-    } else {
-        p.g_rebound
-    };
+    let g_check = R::select(flow_m3ps.gt(R::ZERO), p.g_bump, p.g_rebound);
     let g_valve = p.g_valve_min + valve_opening * (p.g_valve_max - p.g_valve_min);
     series_conductance(p.g_bleed + g_check + g_valve, p.g_port)
 }
@@ -224,21 +220,21 @@ pub const RELIEF_NEWTON_ITERATIONS: u32 = 8;
 pub fn damper_pressure_drop_pa<R: Real>(p: &HsuParams<R>, flow_m3ps: R, g_eff: R) -> R {
     let q = flow_m3ps.abs();
     let y_closed = q / g_eff;
-    if y_closed * y_closed <= p.relief_crack_pa {
-        return y_closed * y_closed;
-    }
+    let closed = (y_closed * y_closed).le(p.relief_crack_pa);
     let y_open = q / (g_eff + p.g_relief_max);
-    if y_open * y_open >= p.relief_full_pa {
-        return y_open * y_open;
-    }
-    let k = p.g_relief_max / (p.relief_full_pa - p.relief_crack_pa);
-    let b = g_eff - k * p.relief_crack_pa;
+    let open = (y_open * y_open).ge(p.relief_full_pa);
+    let opening = !(closed | open);
     let mut y = y_closed.min(p.relief_full_pa.sqrt());
-    for _ in 0..RELIEF_NEWTON_ITERATIONS {
-        let h = k * y * y * y + b * y - q;
-        let dh = R::from_f64(3.0) * k * y * y + b;
-        y = y - h / dh;
+    if opening.any() {
+        let k = p.g_relief_max / (p.relief_full_pa - p.relief_crack_pa);
+        let b = g_eff - k * p.relief_crack_pa;
+        for _ in 0..RELIEF_NEWTON_ITERATIONS {
+            let h = k * y * y * y + b * y - q;
+            let dh = R::from_f64(3.0) * k * y * y + b;
+            y = y - h / dh;
+        }
     }
+    let y = R::select(closed, y_closed, R::select(open, y_open, y));
     y * y
 }
 
@@ -266,22 +262,23 @@ pub fn damper_force_n<R: Real>(
 /// Stop force: beyond full bump k_b e + k3_b e³ + c ė (≥ 0), beyond full rebound
 /// −(k_r e + k3_r e³) + c δ̇ (≤ 0); zero inside the travel. Returns (force N, in contact).
 #[inline(always)]
-pub fn stop_force_n<R: Real>(p: &HsuParams<R>, travel_m: R, travel_rate_mps: R) -> (R, bool) {
+pub fn stop_force_n<R: Real>(p: &HsuParams<R>, travel_m: R, travel_rate_mps: R) -> (R, R::Mask) {
     let bump_m = travel_m - p.travel_max_m;
-    if bump_m > R::ZERO {
-        let f = p.bump_stop_stiffness_n_per_m * bump_m
-            + p.bump_stop_cubic_n_per_m3 * bump_m * bump_m * bump_m
-            + p.stop_damping_ns_per_m * travel_rate_mps;
-        return (f.max(R::ZERO), true);
-    }
+    let bump = p.bump_stop_stiffness_n_per_m * bump_m
+        + p.bump_stop_cubic_n_per_m3 * bump_m * bump_m * bump_m
+        + p.stop_damping_ns_per_m * travel_rate_mps;
     let rebound_m = -travel_m;
-    if rebound_m > R::ZERO {
-        let f = -(p.rebound_stop_stiffness_n_per_m * rebound_m
-            + p.rebound_stop_cubic_n_per_m3 * rebound_m * rebound_m * rebound_m)
-            + p.stop_damping_ns_per_m * travel_rate_mps;
-        return (f.min(R::ZERO), true);
-    }
-    (R::ZERO, false)
+    let rebound = -(p.rebound_stop_stiffness_n_per_m * rebound_m
+        + p.rebound_stop_cubic_n_per_m3 * rebound_m * rebound_m * rebound_m)
+        + p.stop_damping_ns_per_m * travel_rate_mps;
+    let on_bump = bump_m.gt(R::ZERO);
+    let on_rebound = rebound_m.gt(R::ZERO);
+    let force_n = R::select(
+        on_bump,
+        bump.max(R::ZERO),
+        R::select(on_rebound, rebound.min(R::ZERO), R::ZERO),
+    );
+    (force_n, on_bump | on_rebound)
 }
 
 /// Seal friction F_c tanh(δ̇ / v_ε), a smooth Coulomb law.
@@ -292,7 +289,7 @@ pub fn friction_force_n<R: Real>(p: &HsuParams<R>, travel_rate_mps: R) -> R {
 
 /// Everything the unit does at one instant.
 #[derive(Clone, Copy, Debug)]
-pub struct UnitForces<R> {
+pub struct UnitForces<R: Real> {
     /// F_u = F_gas R + F_d + F_stop + F_friction, on the hull (upwards), N.
     pub total_n: R,
     pub spring_n: R,
@@ -300,7 +297,7 @@ pub struct UnitForces<R> {
     pub damper_dp_pa: R,
     pub gas_pressure_pa: R,
     pub motion_ratio: R,
-    pub stop_contact: bool,
+    pub stop_contact: R::Mask,
 }
 
 /// The unit force on the hull at travel δ, rate δ̇ and valve opening u.
@@ -338,23 +335,18 @@ pub fn valve_opening_for_force<R: Real>(
     motion_ratio: R,
     force_n: R,
 ) -> (R, R) {
-    if force_n <= R::ZERO {
-        return (R::ONE, R::ONE + R::ONE);
-    }
     let g_needed = flow_m3ps.abs() * (p.piston_area_m2 * motion_ratio / force_n).sqrt();
-    if g_needed >= p.g_port {
-        return (R::ONE, R::ONE + R::ONE);
-    }
     let g_parallel =
         R::ONE / (R::ONE / (g_needed * g_needed) - R::ONE / (p.g_port * p.g_port)).sqrt();
-    let g_check = if flow_m3ps > R::ZERO {
-        p.g_bump
-    } else {
-        p.g_rebound
-    };
+    let g_check = R::select(flow_m3ps.gt(R::ZERO), p.g_bump, p.g_rebound);
     let g_valve = g_parallel - p.g_bleed - g_check;
     let u_raw = (g_valve - p.g_valve_min) / (p.g_valve_max - p.g_valve_min);
-    (u_raw.clamp(R::ZERO, R::ONE), u_raw)
+    let open = force_n.le(R::ZERO) | g_needed.ge(p.g_port);
+    let two = R::ONE + R::ONE;
+    (
+        R::select(open, R::ONE, u_raw.clamp(R::ZERO, R::ONE)),
+        R::select(open, two, u_raw),
+    )
 }
 
 /// Rejects a linkage whose piston compression x_p(δ) is not strictly increasing over the travel,

@@ -7,7 +7,7 @@
 use crate::metrics::{Accumulator, Metrics, Sample};
 use crate::model::control::{control_update, ControlParams, ControllerState};
 use crate::model::hsu::{kinematics, spring_force_n, unit_force, HsuParams};
-use crate::real::Real;
+use crate::real::{Count, F32x8, Mask, Real, Scalar, LANES};
 use crate::study::spec::{Actuator, Model, G_MPS2};
 use crate::terrain::terrain_sample;
 
@@ -122,8 +122,8 @@ pub struct QuarterCarState<R> {
 }
 
 /// What the derivative also knows at a state.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct QuarterCarOutputs<R> {
+#[derive(Clone, Copy, Debug)]
+pub struct QuarterCarOutputs<R: Real> {
     pub hull_accel_mps2: R,
     pub travel_m: R,
     pub travel_rate_mps: R,
@@ -131,7 +131,7 @@ pub struct QuarterCarOutputs<R> {
     pub damper_n: R,
     pub damper_dp_pa: R,
     pub gas_pressure_pa: R,
-    pub stop_contact: bool,
+    pub stop_contact: R::Mask,
 }
 
 /// Unilateral contact F_c = max(0, k_t (z_r − z_u + d_t) + c_t (ż_r − ż_u)).
@@ -214,10 +214,50 @@ pub struct Road<'a, R> {
 }
 
 /// The road under the wheel at time t: (z m, ż = V dz/dx m/s).
+pub trait RoadInput<R: Real> {
+    fn road_input(&self, t_s: R) -> (R, R);
+}
+
+impl<R: Scalar> RoadInput<R> for Road<'_, R> {
+    #[inline(always)]
+    fn road_input(&self, t_s: R) -> (R, R) {
+        let (z, slope) = terrain_sample(self.z_m, self.spacing_m, self.speed_mps * t_s);
+        (z, self.speed_mps * slope)
+    }
+}
+
+/// Eight roads, one per lane of [`F32x8`]; each lane reads its own profile exactly as the
+/// scalar [`Road`] does.
+#[derive(Clone, Copy, Debug)]
+pub struct LaneRoads<'a> {
+    pub roads: [Road<'a, f32>; LANES],
+}
+
+impl RoadInput<F32x8> for LaneRoads<'_> {
+    #[inline(always)]
+    fn road_input(&self, t_s: F32x8) -> (F32x8, F32x8) {
+        let (mut z, mut rate) = (F32x8::ZERO, F32x8::ZERO);
+        for (i, road) in self.roads.iter().enumerate() {
+            (z.0[i], rate.0[i]) = road.road_input(t_s.0[i]);
+        }
+        (z, rate)
+    }
+}
+
+/// `a` where `m` is set, else `b`, component-wise.
 #[inline(always)]
-pub fn road_input<R: Real>(road: &Road<R>, t_s: R) -> (R, R) {
-    let (z, slope) = terrain_sample(road.z_m, road.spacing_m, road.speed_mps * t_s);
-    (z, road.speed_mps * slope)
+pub fn state_select<R: Real>(
+    m: R::Mask,
+    a: &QuarterCarState<R>,
+    b: &QuarterCarState<R>,
+) -> QuarterCarState<R> {
+    QuarterCarState {
+        hull_z_m: R::select(m, a.hull_z_m, b.hull_z_m),
+        hull_v_mps: R::select(m, a.hull_v_mps, b.hull_v_mps),
+        wheel_z_m: R::select(m, a.wheel_z_m, b.wheel_z_m),
+        wheel_v_mps: R::select(m, a.wheel_v_mps, b.wheel_v_mps),
+        valve_opening: R::select(m, a.valve_opening, b.valve_opening),
+    }
 }
 
 /// The RK4 weights: a + 2b + 2c + d.
@@ -233,7 +273,7 @@ pub fn rk4_sum<R: Real>(a: R, b: R, c: R, d: R) -> R {
 pub fn quarter_car_rk4_step<R: Real>(
     p: &QuarterCarParams<R>,
     x: &QuarterCarState<R>,
-    road: &Road<R>,
+    road: &impl RoadInput<R>,
     step: u32,
     dt_s: R,
     valve_cmd: R,
@@ -242,9 +282,9 @@ pub fn quarter_car_rk4_step<R: Real>(
     let t0 = R::from_f64(step as f64) * dt_s;
     let t_half = (R::from_f64(step as f64) + half) * dt_s;
     let t1 = R::from_f64(step as f64 + 1.0) * dt_s;
-    let (r0, v0) = road_input(road, t0);
-    let (rh, vh) = road_input(road, t_half);
-    let (r1, v1) = road_input(road, t1);
+    let (r0, v0) = road.road_input(t0);
+    let (rh, vh) = road.road_input(t_half);
+    let (r1, v1) = road.road_input(t1);
     let (k1, out) = quarter_car_derivative(p, x, r0, v0, valve_cmd);
     let (k2, _) = quarter_car_derivative(p, &state_axpy(x, half * dt_s, &k1), rh, vh, valve_cmd);
     let (k3, _) = quarter_car_derivative(p, &state_axpy(x, half * dt_s, &k2), rh, vh, valve_cmd);
@@ -289,16 +329,16 @@ pub enum RunEnd {
 /// kept in a storage buffer between dispatches).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]
-pub struct RunState<R> {
+pub struct RunState<R: Real> {
     pub x: QuarterCarState<R>,
     pub ctrl: ControllerState<R>,
     pub acc: Accumulator<R>,
     /// Hull acceleration of the previous step: what an accelerometer gives the controller.
     pub hull_accel_mps2: R,
     /// Next step to integrate.
-    pub step: u32,
+    pub step: R::Count,
     /// 1 once the state became non-finite (the run stops at `step`).
-    pub diverged: u32,
+    pub diverged: R::Count,
 }
 
 // SAFETY: `#[repr(C)]`, 4-byte fields only (f32 and u32, nested likewise): no padding.
@@ -325,23 +365,29 @@ pub fn quarter_car_initial_state<R: Real>(p: &QuarterCarParams<R>) -> RunState<R
     }
 }
 
-/// Advances a run to `step_end` (or until it diverges): per step, the controller update, the
-/// RK4 step, the metrics sample from `metrics_from_step` on, and `observe(step, state,
-/// outputs, valve command)` for traces.
+/// Advances a run over steps `first..until` (the step counter is shared by all lanes), lane by
+/// lane up to its `step_end` or until it diverges: per step, the controller update, the RK4
+/// step, the metrics sample from `metrics_from_step` on, and `observe(step, state, outputs,
+/// valve command)` for traces. A lane that has ended keeps its state and metrics.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub fn quarter_car_advance<R: Real>(
     p: &QuarterCarParams<R>,
-    road: &Road<R>,
+    road: &impl RoadInput<R>,
     dt_s: R,
     run: &mut RunState<R>,
-    step_end: u32,
-    metrics_from_step: u32,
+    steps: std::ops::Range<u32>,
+    step_end: R::Count,
+    metrics_from_step: R::Count,
     mut observe: impl FnMut(u32, &QuarterCarState<R>, &QuarterCarOutputs<R>, R),
 ) {
     let static_contact_n = p.static_contact_force_n();
-    while run.step < step_end && run.diverged == 0 {
-        let step = run.step;
-        let x = &mut run.x;
+    for step in steps {
+        let active = step_end.above(step) & !run.diverged.nonzero();
+        if !active.any() {
+            break;
+        }
+        let x = run.x;
         let travel_m = p.static_travel_m + x.wheel_z_m - x.hull_z_m;
         control_update(
             &p.control,
@@ -354,69 +400,78 @@ pub fn quarter_car_advance<R: Real>(
             x.wheel_v_mps,
             run.hull_accel_mps2,
         );
+        let mut x_step = x;
         if p.valve_is_state == 0 {
-            x.valve_opening = run.ctrl.u_cmd;
+            x_step.valve_opening = run.ctrl.u_cmd;
         }
-        let (next, out) = quarter_car_rk4_step(p, x, road, step, dt_s, run.ctrl.u_cmd);
-        observe(step, x, &out, run.ctrl.u_cmd);
-        if step >= metrics_from_step {
-            run.acc.sample(
-                &Sample {
-                    accel_mps2: out.hull_accel_mps2,
-                    travel_from_static_m: out.travel_m - p.static_travel_m,
-                    stop_contact: out.stop_contact,
-                    contact_force_n: out.contact_force_n,
-                    damper_power_w: out.damper_n * out.travel_rate_mps,
-                    damper_dp_pa: out.damper_dp_pa,
-                    gas_pressure_pa: out.gas_pressure_pa,
-                    valve_saturated: run.ctrl.saturated != 0,
-                },
-                static_contact_n,
-            );
-        }
+        let (next, out) = quarter_car_rk4_step(p, &x_step, road, step, dt_s, run.ctrl.u_cmd);
+        observe(step, &x_step, &out, run.ctrl.u_cmd);
+        run.acc.sample(
+            &Sample {
+                accel_mps2: out.hull_accel_mps2,
+                travel_from_static_m: out.travel_m - p.static_travel_m,
+                stop_contact: out.stop_contact,
+                contact_force_n: out.contact_force_n,
+                damper_power_w: out.damper_n * out.travel_rate_mps,
+                damper_dp_pa: out.damper_dp_pa,
+                gas_pressure_pa: out.gas_pressure_pa,
+                valve_saturated: run.ctrl.saturated.nonzero(),
+            },
+            static_contact_n,
+            active & !metrics_from_step.above(step),
+        );
         run.hull_accel_mps2 = out.hull_accel_mps2;
         let finite = next.hull_z_m.is_finite()
-            && next.hull_v_mps.is_finite()
-            && next.wheel_z_m.is_finite()
-            && next.wheel_v_mps.is_finite()
-            && next.valve_opening.is_finite();
-        if finite {
-            *x = next;
-            run.step = step + 1;
-        } else {
-            run.diverged = 1;
-        }
+            & next.hull_v_mps.is_finite()
+            & next.wheel_z_m.is_finite()
+            & next.wheel_v_mps.is_finite()
+            & next.valve_opening.is_finite();
+        let advanced = active & finite;
+        run.x = state_select(advanced, &next, &state_select(active, &x_step, &x));
+        run.step = R::Count::select(advanced, R::Count::splat(step + 1), run.step);
+        run.diverged = R::Count::select(active & !finite, R::Count::splat(1), run.diverged);
     }
 }
 
-/// How a finished run state ended, and its metrics.
+/// How lane `lane` of a finished run state ended, and its metrics.
 pub fn quarter_car_finish<R: Real>(
     p: &QuarterCarParams<R>,
     run: &RunState<R>,
+    lane: usize,
 ) -> (RunEnd, Metrics) {
-    let end = if run.diverged != 0 {
-        RunEnd::Diverged(run.step)
+    let end = if run.diverged.lane(lane) != 0 {
+        RunEnd::Diverged(run.step.lane(lane))
     } else {
         RunEnd::Ok
     };
     let metrics = run.acc.finish(
-        p.static_travel_m.to_f64(),
-        p.hsu.travel_max_m.to_f64(),
-        p.static_contact_force_n().to_f64(),
+        lane,
+        p.static_travel_m.lane(lane),
+        p.hsu.travel_max_m.lane(lane),
+        p.static_contact_force_n().lane(lane),
     );
     (end, metrics)
 }
 
 /// Integrates one run from static equilibrium for `steps` steps (see [`quarter_car_advance`]).
-pub fn simulate_quarter_car<R: Real>(
+pub fn simulate_quarter_car<R: Scalar>(
     p: &QuarterCarParams<R>,
-    road: &Road<R>,
+    road: &impl RoadInput<R>,
     dt_s: R,
     steps: u32,
     metrics_from_step: u32,
     observe: impl FnMut(u32, &QuarterCarState<R>, &QuarterCarOutputs<R>, R),
 ) -> (RunEnd, Metrics) {
     let mut run = quarter_car_initial_state(p);
-    quarter_car_advance(p, road, dt_s, &mut run, steps, metrics_from_step, observe);
-    quarter_car_finish(p, &run)
+    quarter_car_advance(
+        p,
+        road,
+        dt_s,
+        &mut run,
+        0..steps,
+        steps,
+        metrics_from_step,
+        observe,
+    );
+    quarter_car_finish(p, &run, 0)
 }

@@ -1,7 +1,7 @@
 //! Terrain profiles (DESIGN §3.5): deterministic courses and obstacles, stored at a fixed
 //! spacing and read by linear interpolation; the road's vertical rate is speed × local slope.
 
-use crate::real::Real;
+use crate::real::{Real, Scalar};
 use crate::study::spec::Terrain;
 use std::f64::consts::PI;
 
@@ -156,13 +156,13 @@ fn periodic(s: f64, wavelength_m: f64, waves: u32, shape: impl Fn(f64) -> f64) -
 /// Elevation and slope at x by linear interpolation of the stored samples: (z m, dz/dx).
 /// Twin of `terrain_sample` in `shaders/terrain.wgsl` (which reads the profile from the bank).
 #[inline(always)]
-pub fn terrain_sample<R: Real>(z_m: &[R], spacing_m: R, x_m: R) -> (R, R) {
+pub fn terrain_sample<R: Scalar>(z_m: &[R], spacing_m: R, x_m: R) -> (R, R) {
     let last = z_m.len() - 1;
-    if x_m >= R::from_f64(last as f64) * spacing_m {
+    if x_m.ge(R::from_f64(last as f64) * spacing_m) {
         return (z_m[last], R::ZERO);
     }
     let cell = (x_m / spacing_m).max(R::ZERO);
-    let i = (cell.to_f64() as usize).min(last - 1);
+    let i = (cell.lane(0) as usize).min(last - 1);
     let frac = (cell - R::from_f64(i as f64)).min(R::ONE);
     let slope = (z_m[i + 1] - z_m[i]) / spacing_m;
     (z_m[i] + frac * (z_m[i + 1] - z_m[i]), slope)
