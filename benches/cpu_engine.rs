@@ -2,8 +2,8 @@
 //! reports "elements/s", one element being one RK4 step of one run).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use hydrogas::engine::cpu::CpuPrecision;
 use hydrogas::engine::cpu::{run_range, Prepared};
-use hydrogas::real::Scalar;
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use std::path::Path;
@@ -13,7 +13,7 @@ fn paper_plan() -> Plan {
     Plan::new(Study::load(&path).expect("bundled study")).expect("valid plan")
 }
 
-fn bench_precision<R: Scalar>(c: &mut Criterion, plan: &Plan) {
+fn bench_precision<R: CpuPrecision>(c: &mut Criterion, plan: &Plan) {
     let prepared = Prepared::<R>::new(plan);
     let runs = 0..plan.runs();
     let run_steps: u64 = run_range(plan, &prepared, runs.clone())

@@ -3,14 +3,14 @@
 
 use super::thread_pool;
 use hydrogas::bench::bench_plan;
+use hydrogas::engine::cpu::CpuPrecision;
 use hydrogas::engine::cpu::{run_range, Prepared};
 use hydrogas::engine::gpu::{adapters, GpuEngine};
 use hydrogas::error::{Error, Result};
-use hydrogas::real::Scalar;
 use hydrogas::study::plan::Plan;
 use std::time::Instant;
 
-fn cpu_rate<R: Scalar>(plan: &Plan) -> (u64, f64) {
+fn cpu_rate<R: CpuPrecision>(plan: &Plan) -> (u64, f64) {
     let prepared = Prepared::<R>::new(plan);
     let start = Instant::now();
     let steps: u64 = run_range(plan, &prepared, 0..plan.runs())

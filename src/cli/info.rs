@@ -27,9 +27,9 @@ pub fn info(threads: Option<usize>) -> Result<()> {
     println!(
         "cpu engine: {} threads (rayon), {} runs per lane group ({} f32 lanes of {} bits)",
         pool.current_num_threads(),
-        hydrogas::engine::cpu::LANES,
-        hydrogas::engine::cpu::LANES,
-        hydrogas::engine::cpu::LANES * 32
+        hydrogas::real::LANES,
+        hydrogas::real::LANES,
+        hydrogas::real::LANES * 32
     );
     Ok(())
 }

@@ -1,12 +1,12 @@
 //! `hydrogas run`: study → Arrow file, with a closing summary.
 
 use super::{thread_pool, Backend};
+use hydrogas::engine::cpu::CpuPrecision;
 use hydrogas::engine::cpu::{run_range, Prepared};
 use hydrogas::engine::gpu::GpuEngine;
 use hydrogas::engine::{Precision, RunResult, Status};
 use hydrogas::error::{Error, Result};
 use hydrogas::output::arrow::{record_batch, schema, ArrowFile, Provenance};
-use hydrogas::real::Scalar;
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use std::path::Path;
@@ -138,7 +138,7 @@ pub struct Summary {
 }
 
 /// Runs one batch on the chosen engine; under `auto` a GPU failure reruns the batch on the CPU.
-pub fn run_batch<R: Scalar>(
+pub fn run_batch<R: CpuPrecision>(
     plan: &Plan,
     engine: &Engine,
     prepared: &Prepared<R>,
@@ -164,7 +164,7 @@ pub fn run_batch<R: Scalar>(
     }
 }
 
-fn write_all<R: Scalar>(
+fn write_all<R: CpuPrecision>(
     plan: &Plan,
     output: &Path,
     provenance: &Provenance,

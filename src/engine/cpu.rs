@@ -78,9 +78,6 @@ pub fn run_result(
     }
 }
 
-/// Runs the CPU engine integrates together per thread (one: each run on its own).
-pub const LANES: usize = 1;
-
 /// Simulates one run of the plan.
 pub fn run_one<R: Scalar>(plan: &Plan, prepared: &Prepared<R>, run_id: u64) -> RunResult {
     let ix = plan.run_index(run_id);
@@ -113,8 +110,8 @@ pub fn run_one<R: Scalar>(plan: &Plan, prepared: &Prepared<R>, run_id: u64) -> R
     run_result(plan, ix.design_id, Some(finished), steps)
 }
 
-/// Simulates a range of runs in parallel on the current rayon pool, in run order.
-pub fn run_range<R: Scalar>(
+/// Simulates a range of runs one run per task on the current rayon pool, in run order.
+pub fn run_range_scalar<R: Scalar>(
     plan: &Plan,
     prepared: &Prepared<R>,
     runs: Range<u64>,
@@ -122,4 +119,32 @@ pub fn run_range<R: Scalar>(
     runs.into_par_iter()
         .map(|id| run_one(plan, prepared, id))
         .collect()
+}
+
+/// A precision the CPU engine runs in, with its fastest way through a range of runs.
+pub trait CpuPrecision: Scalar {
+    fn run_range(plan: &Plan, prepared: &Prepared<Self>, runs: Range<u64>) -> Vec<RunResult>;
+}
+
+/// f32: eight runs per lane group ([`super::lanes`]), bitwise equal to one run at a time.
+impl CpuPrecision for f32 {
+    fn run_range(plan: &Plan, prepared: &Prepared<f32>, runs: Range<u64>) -> Vec<RunResult> {
+        super::lanes::run_range_lanes(plan, prepared, runs)
+    }
+}
+
+/// f64, the reference: one run at a time.
+impl CpuPrecision for f64 {
+    fn run_range(plan: &Plan, prepared: &Prepared<f64>, runs: Range<u64>) -> Vec<RunResult> {
+        run_range_scalar(plan, prepared, runs)
+    }
+}
+
+/// Simulates a range of runs in parallel on the current rayon pool, in run order.
+pub fn run_range<R: CpuPrecision>(
+    plan: &Plan,
+    prepared: &Prepared<R>,
+    runs: Range<u64>,
+) -> Vec<RunResult> {
+    R::run_range(plan, prepared, runs)
 }

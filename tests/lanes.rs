@@ -1,0 +1,61 @@
+//! The CPU engine's eight-lane f32 path computes, run for run, the same bits as one run at a
+//! time — whatever runs share a lane group.
+
+use hydrogas::engine::cpu::{run_range_scalar, Prepared};
+use hydrogas::engine::lanes::run_range_lanes;
+use hydrogas::study::plan::Plan;
+use hydrogas::study::Study;
+use std::path::Path;
+
+fn plan_of(text: &str) -> Plan {
+    Plan::new(Study::parse(Path::new("t.toml"), text.to_string()).unwrap()).unwrap()
+}
+
+fn bundled(name: &str) -> Plan {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("studies")
+        .join(name);
+    Plan::new(Study::load(&path).unwrap()).unwrap()
+}
+
+fn assert_lanes_equal_scalar(plan: &Plan) {
+    let prepared = Prepared::<f32>::new(plan);
+    let scalar = run_range_scalar(plan, &prepared, 0..plan.runs());
+    let lanes = run_range_lanes(plan, &prepared, 0..plan.runs());
+    assert_eq!(scalar, lanes);
+    // A sub-range groups the runs differently; the rows must not change.
+    let part = run_range_lanes(plan, &prepared, 3..plan.runs() - 2);
+    assert_eq!(&scalar[3..plan.runs() as usize - 2], &part[..]);
+}
+
+#[test]
+fn lanes_equal_scalar_on_the_bundled_studies() {
+    for name in ["paper_csky_sweep.toml", "passive_vs_semiactive.toml"] {
+        assert_lanes_equal_scalar(&bundled(name));
+    }
+}
+
+#[test]
+fn lanes_equal_scalar_for_every_law_actuator_and_failure() {
+    // Every law with both actuators, friction on, a relief valve that opens, failed designs
+    // mixed in (invalid and no_equilibrium rows stay in place) and several speeds per group.
+    let plan = plan_of(
+        r#"[study]
+name = "lanes"
+[suspension.friction]
+seal_force_n = 400.0
+[terrain]
+kind = "half-sine-bump"
+length_m = 1.5
+height_m = 0.12
+lead_out_m = 5.0
+[sweep]
+"control.law" = ["passive", "skyhook-on-off", "skyhook-continuous", "groundhook", "hybrid", "add", "sh-add"]
+"control.actuator" = ["ideal", "pid-valve"]
+"suspension.precharge_pa" = [0.5e6, 7.0e6]
+"vehicle.unsprung_mass_kg" = [-1.0, 380.0, 420.0]
+speed_kmh = [15, 30, 45]
+"#,
+    );
+    assert_lanes_equal_scalar(&plan);
+}
