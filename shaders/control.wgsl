@@ -26,7 +26,7 @@ struct ControlParams {
     u_ff: f32,
     pid_sample_steps: u32,
     pid_sample_period_s: f32,
-    valve_time_constant_s: f32,
+    inv_valve_time_constant_per_s: f32,
     force_ref_n: f32,
 }
 

@@ -4,6 +4,7 @@ struct HsuParams {
     spring_is_gas: u32,
     damper_is_linear: u32,
     arm_length_m: f32,
+    inv_arm_length_per_m: f32,
     sin_arm_rebound: f32,
     cos_crank_phase: f32,
     sin_crank_phase: f32,
@@ -25,16 +26,19 @@ struct HsuParams {
     g_valve_min: f32,
     g_valve_max: f32,
     g_port: f32,
+    inv_g_port_sq: f32,
     g_relief_max: f32,
     relief_crack_pa: f32,
     relief_full_pa: f32,
+    sqrt_relief_full_pa: f32,
+    inv_relief_span_per_pa: f32,
     bump_stop_stiffness_n_per_m: f32,
     bump_stop_cubic_n_per_m3: f32,
     rebound_stop_stiffness_n_per_m: f32,
     rebound_stop_cubic_n_per_m3: f32,
     stop_damping_ns_per_m: f32,
     seal_force_n: f32,
-    friction_velocity_scale_mps: f32,
+    inv_friction_velocity_scale_s_per_m: f32,
 }
 
 fn series_conductance(g_a: f32, g_b: f32) -> f32 {
@@ -61,7 +65,7 @@ struct Kinematics {
 
 fn kinematics(p: HsuParams, travel_m: f32) -> Kinematics {
     let travel_in = clamp(travel_m, 0.0, p.travel_max_m);
-    let sin_theta = clamp(travel_in / p.arm_length_m + p.sin_arm_rebound, -1.0, 1.0);
+    let sin_theta = clamp(travel_in * p.inv_arm_length_per_m + p.sin_arm_rebound, -1.0, 1.0);
     let cos_theta = sqrt(1.0 - sin_theta * sin_theta);
     let sin_phi = sin_theta * p.cos_crank_phase + cos_theta * p.sin_crank_phase;
     let cos_phi = cos_theta * p.cos_crank_phase - sin_theta * p.sin_crank_phase;
@@ -95,11 +99,12 @@ fn damper_conductance(p: HsuParams, flow_m3ps: f32, valve_opening: f32) -> f32 {
         g_check = p.g_bump;
     }
     let g_valve = p.g_valve_min + valve_opening * (p.g_valve_max - p.g_valve_min);
-    return series_conductance(p.g_bleed + g_check + g_valve, p.g_port);
+    let g_parallel = p.g_bleed + g_check + g_valve;
+    return g_parallel / sqrt(1.0 + g_parallel * g_parallel * p.inv_g_port_sq);
 }
 
 fn relief_conductance(p: HsuParams, dp_pa: f32) -> f32 {
-    return p.g_relief_max * clamp((dp_pa - p.relief_crack_pa) / (p.relief_full_pa - p.relief_crack_pa), 0.0, 1.0);
+    return p.g_relief_max * clamp((dp_pa - p.relief_crack_pa) * p.inv_relief_span_per_pa, 0.0, 1.0);
 }
 
 const RELIEF_NEWTON_ITERATIONS: u32 = 8u;
@@ -114,9 +119,9 @@ fn damper_pressure_drop_pa(p: HsuParams, flow_m3ps: f32, g_eff: f32) -> f32 {
     if (y_open * y_open >= p.relief_full_pa) {
         return y_open * y_open;
     }
-    let k = p.g_relief_max / (p.relief_full_pa - p.relief_crack_pa);
+    let k = p.g_relief_max * p.inv_relief_span_per_pa;
     let b = g_eff - k * p.relief_crack_pa;
-    var y = min(y_closed, sqrt(p.relief_full_pa));
+    var y = min(y_closed, p.sqrt_relief_full_pa);
     for (var i = 0u; i < RELIEF_NEWTON_ITERATIONS; i = i + 1u) {
         let h = k * y * y * y + b * y - q;
         let dh = 3.0 * k * y * y + b;
@@ -164,7 +169,10 @@ fn stop_force_n(p: HsuParams, travel_m: f32, travel_rate_mps: f32) -> StopForce 
 }
 
 fn friction_force_n(p: HsuParams, travel_rate_mps: f32) -> f32 {
-    return p.seal_force_n * model_tanh(travel_rate_mps / p.friction_velocity_scale_mps);
+    if (p.seal_force_n <= 0.0) {
+        return 0.0;
+    }
+    return p.seal_force_n * model_tanh(travel_rate_mps * p.inv_friction_velocity_scale_s_per_m);
 }
 
 struct UnitForces {
@@ -207,7 +215,7 @@ fn valve_opening_for_force(p: HsuParams, flow_m3ps: f32, motion_ratio: f32, forc
     if (g_needed >= p.g_port) {
         return ValveOpening(1.0, 2.0);
     }
-    let g_parallel = 1.0 / sqrt(1.0 / (g_needed * g_needed) - 1.0 / (p.g_port * p.g_port));
+    let g_parallel = g_needed / sqrt(1.0 - g_needed * g_needed * p.inv_g_port_sq);
     var g_check = p.g_rebound;
     if (flow_m3ps > 0.0) {
         g_check = p.g_bump;

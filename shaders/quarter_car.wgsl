@@ -5,6 +5,8 @@ struct QuarterCarParams {
     control: ControlParams,
     sprung_mass_kg: f32,
     unsprung_mass_kg: f32,
+    inv_sprung_mass_per_kg: f32,
+    inv_unsprung_mass_per_kg: f32,
     contact_stiffness_n_per_m: f32,
     contact_damping_ns_per_m: f32,
     gravity_mps2: f32,
@@ -51,11 +53,11 @@ fn quarter_car_derivative(p: QuarterCarParams, x: QuarterCarState, road_z_m: f32
     let travel_rate_mps = x.wheel_v_mps - x.hull_v_mps;
     let unit = unit_force(p.hsu, travel_m, travel_rate_mps, x.valve_opening);
     let contact_n = contact_force_n(p, road_z_m, road_rate_mps, x.wheel_z_m, x.wheel_v_mps);
-    let hull_accel_mps2 = unit.total_n / p.sprung_mass_kg - p.gravity_mps2;
-    let wheel_accel_mps2 = (contact_n - unit.total_n) / p.unsprung_mass_kg - p.gravity_mps2;
+    let hull_accel_mps2 = unit.total_n * p.inv_sprung_mass_per_kg - p.gravity_mps2;
+    let wheel_accel_mps2 = (contact_n - unit.total_n) * p.inv_unsprung_mass_per_kg - p.gravity_mps2;
     var valve_rate = 0.0;
     if (p.valve_is_state != 0u) {
-        valve_rate = (valve_cmd - x.valve_opening) / p.control.valve_time_constant_s;
+        valve_rate = (valve_cmd - x.valve_opening) * p.control.inv_valve_time_constant_per_s;
     }
     return Derivative(
         QuarterCarState(x.hull_v_mps, hull_accel_mps2, x.wheel_v_mps, wheel_accel_mps2, valve_rate),
@@ -83,19 +85,22 @@ fn rk4_sum(a: f32, b: f32, c: f32, d: f32) -> f32 {
     return a + 2.0 * b + 2.0 * c + d;
 }
 
+fn road_at_step(road: Road, step: u32, dt_s: f32) -> vec2<f32> {
+    return road_input(road, f32(step) * dt_s);
+}
+
 struct Step {
     next: QuarterCarState,
     out: QuarterCarOutputs,
+    road_end: vec2<f32>,
 }
 
-fn quarter_car_rk4_step(p: QuarterCarParams, x: QuarterCarState, road: Road, step: u32, dt_s: f32, valve_cmd: f32) -> Step {
+fn quarter_car_rk4_step(p: QuarterCarParams, x: QuarterCarState, road: Road, road_start: vec2<f32>, step: u32, dt_s: f32, valve_cmd: f32) -> Step {
     let half = 0.5;
-    let t0 = f32(step) * dt_s;
     let t_half = (f32(step) + half) * dt_s;
-    let t1 = f32(step + 1u) * dt_s;
-    let r0 = road_input(road, t0);
+    let r0 = road_start;
     let rh = road_input(road, t_half);
-    let r1 = road_input(road, t1);
+    let r1 = road_at_step(road, step + 1u, dt_s);
     let d1 = quarter_car_derivative(p, x, r0.x, r0.y, valve_cmd);
     let k1 = d1.dx;
     let k2 = quarter_car_derivative(p, state_axpy(x, half * dt_s, k1), rh.x, rh.y, valve_cmd).dx;
@@ -109,7 +114,7 @@ fn quarter_car_rk4_step(p: QuarterCarParams, x: QuarterCarState, road: Road, ste
         x.wheel_v_mps + sixth * rk4_sum(k1.wheel_v_mps, k2.wheel_v_mps, k3.wheel_v_mps, k4.wheel_v_mps),
         x.valve_opening + sixth * rk4_sum(k1.valve_opening, k2.valve_opening, k3.valve_opening, k4.valve_opening),
     );
-    return Step(next, d1.out);
+    return Step(next, d1.out, r1);
 }
 
 struct RunState {
@@ -128,6 +133,7 @@ fn is_finite(v: f32) -> bool {
 
 fn quarter_car_advance(p: QuarterCarParams, road: Road, dt_s: f32, run: ptr<function, RunState>, step_end: u32, metrics_from_step: u32) {
     let static_contact_n = static_contact_force_n(p);
+    var road_start = road_at_step(road, (*run).step, dt_s);
     while ((*run).step < step_end && (*run).diverged == 0u) {
         let step = (*run).step;
         let travel_m = p.static_travel_m + (*run).x.wheel_z_m - (*run).x.hull_z_m;
@@ -138,7 +144,8 @@ fn quarter_car_advance(p: QuarterCarParams, road: Road, dt_s: f32, run: ptr<func
         if (p.valve_is_state == 0u) {
             (*run).x.valve_opening = (*run).ctrl.u_cmd;
         }
-        let s = quarter_car_rk4_step(p, (*run).x, road, step, dt_s, (*run).ctrl.u_cmd);
+        let s = quarter_car_rk4_step(p, (*run).x, road, road_start, step, dt_s, (*run).ctrl.u_cmd);
+        road_start = s.road_end;
         let out = s.out;
         if (step >= metrics_from_step) {
             var acc = (*run).acc;

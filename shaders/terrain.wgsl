@@ -4,20 +4,20 @@
 struct Road {
     offset: u32,
     len: u32,
-    spacing_m: f32,
+    cells_per_m: f32,
     speed_mps: f32,
 }
 
 fn terrain_sample(road: Road, x_m: f32) -> vec2<f32> {
     let last = road.len - 1u;
-    if (x_m >= f32(last) * road.spacing_m) {
+    let cell = max(x_m * road.cells_per_m, 0.0);
+    if (cell >= f32(last)) {
         return vec2<f32>(terrain_bank[road.offset + last], 0.0);
     }
-    let cell = max(x_m / road.spacing_m, 0.0);
     let i = min(u32(cell), last - 1u);
     let frac = min(cell - f32(i), 1.0);
     let z0 = terrain_bank[road.offset + i];
     let z1 = terrain_bank[road.offset + i + 1u];
-    let slope = (z1 - z0) / road.spacing_m;
+    let slope = (z1 - z0) * road.cells_per_m;
     return vec2<f32>(z0 + frac * (z1 - z0), slope);
 }

@@ -1,6 +1,7 @@
 //! The benchmark workload shared by `hydrogas bench` and `cargo bench`: N designs of on-off
-//! sky-hook with the ideal valve (Csky spread over 0–30 000 N s/m) on the paper's course at
-//! 40 km/h, each run integrated for a fixed number of steps.
+//! sky-hook with the ideal valve (Csky spread over 0–30 000 N s/m) on the paper's course (seven
+//! 4 m waves of 150 mm, entered at once) at 40 km/h, each run integrated for a fixed number of
+//! steps: 2000 steps (1 s) cover five and a half waves.
 
 use crate::error::Result;
 use crate::study::plan::Plan;
@@ -25,6 +26,8 @@ kind = "sine"
 wavelength_m = 4.0
 amplitude_m = 0.15
 waves = 7
+lead_in_m = 0.0
+lead_out_m = 20.0
 [sweep]
 "control.csky_ns_per_m" = {{ from = 0, to = 30000, steps = {runs} }}
 "#,

@@ -145,7 +145,7 @@ fn pid_valve_drives_the_force_error_to_zero() {
     let mut u = 0.5;
     for step in 0..4000 {
         control_update(&c, &hsu, &mut st, step, travel, u, vs, vu, 0.0);
-        u += dt * (st.u_cmd - u) / c.valve_time_constant_s;
+        u += dt * (st.u_cmd - u) * c.inv_valve_time_constant_per_s;
     }
     let f = damper_force_n(&hsu, vu - vs, &kin, u).0.abs();
     assert!(

@@ -28,7 +28,7 @@ fn vehicle_stays_at_rest_on_a_flat_road() {
         &p,
         &Road {
             z_m: &prof.z_m,
-            spacing_m: 0.02,
+            cells_per_m: 50.0,
             speed_mps: 10.0,
         },
         5e-4,
@@ -127,7 +127,7 @@ fn linear_limit_matches_analytic_transmissibility() {
         let mut min_contact = f64::MAX;
         let road = Road {
             z_m: &prof.z_m,
-            spacing_m: spacing,
+            cells_per_m: 1.0 / spacing,
             speed_mps: speed,
         };
         let (end, _) = simulate_quarter_car(&p, &road, dt, steps, 0, |k, x, out, _| {
@@ -161,19 +161,12 @@ fn flat_road_step(
     dt: f64,
 ) -> QuarterCarState<f64> {
     let flat = [0.0; 8];
-    quarter_car_rk4_step(
-        p,
-        x,
-        &Road {
-            z_m: &flat,
-            spacing_m: 1.0,
-            speed_mps: 0.0,
-        },
-        k,
-        dt,
-        0.5,
-    )
-    .0
+    let road = Road {
+        z_m: &flat,
+        cells_per_m: 1.0,
+        speed_mps: 0.0,
+    };
+    quarter_car_rk4_step(p, x, &road, road_at_step(&road, k, dt), k, dt, 0.5).0
 }
 
 /// A smooth configuration: gas spring, linear damper, contact kept, flat road, released from a

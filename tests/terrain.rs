@@ -86,7 +86,7 @@ fn stored_profile_interpolates_within_its_second_order_error() {
     let k = 2.0 * PI / lambda;
     for i in 0..1000 {
         let x = 0.01 + 11.9 * i as f64 / 1000.0;
-        let (z, slope) = terrain_sample(&p.z_m, p.spacing_m, x);
+        let (z, slope) = terrain_sample(&p.z_m, p.cells_per_m, x);
         assert!(
             (z - a * (k * x).sin()).abs() <= a * k * k * h * h / 8.0 * 1.0001,
             "z at {x}"
@@ -98,7 +98,7 @@ fn stored_profile_interpolates_within_its_second_order_error() {
     }
     // Past the end the road is flat at its last value.
     assert_eq!(
-        terrain_sample(&p.z_m, p.spacing_m, 1e4),
+        terrain_sample(&p.z_m, p.cells_per_m, 1e4),
         (*p.z_m.last().unwrap(), 0.0)
     );
 }

@@ -73,8 +73,8 @@ enum Command {
         /// Numbers of runs to time, comma-separated.
         #[arg(long, value_delimiter = ',', default_values_t = [1000u64, 10000, 100000])]
         sizes: Vec<u64>,
-        /// RK4 steps per run.
-        #[arg(long, default_value_t = 1000)]
+        /// RK4 steps per run (0.5 ms each).
+        #[arg(long, default_value_t = 2000)]
         steps: u32,
         #[arg(long)]
         threads: Option<usize>,

@@ -96,7 +96,7 @@ pub fn run_one<R: Scalar>(plan: &Plan, prepared: &Prepared<R>, run_id: u64) -> R
     let profile = &prepared.profiles[ix.terrain_id as usize];
     let road = Road {
         z_m: &profile.z_m,
-        spacing_m: profile.spacing_m,
+        cells_per_m: profile.cells_per_m,
         speed_mps: R::from_f64(speed_kmh / 3.6),
     };
     let finished = simulate_quarter_car(

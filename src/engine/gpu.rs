@@ -38,7 +38,7 @@ pub struct RunSpec {
     pub design: u32,
     pub terrain_offset: u32,
     pub terrain_len: u32,
-    pub spacing_m: f32,
+    pub cells_per_m: f32,
     pub speed_mps: f32,
     pub dt_s: f32,
     pub steps: u32,
@@ -112,7 +112,7 @@ pub fn adapters() -> Vec<AdapterSummary> {
 }
 
 /// Every terrain profile of a plan, one after the other: the shaders' `terrain_bank`, with each
-/// case's (offset, length, spacing).
+/// case's (offset, length, 1/spacing).
 pub struct TerrainBank {
     pub z_m: Vec<f32>,
     pub slices: Vec<(u32, u32, f32)>,
@@ -123,7 +123,7 @@ impl TerrainBank {
         let mut z_m = Vec::new();
         let mut slices = Vec::new();
         for p in prepared.profiles() {
-            slices.push((z_m.len() as u32, p.z_m.len() as u32, p.spacing_m));
+            slices.push((z_m.len() as u32, p.z_m.len() as u32, p.cells_per_m));
             z_m.extend_from_slice(&p.z_m);
         }
         TerrainBank { z_m, slices }
@@ -346,12 +346,12 @@ impl GpuEngine {
                     let speed_kmh = plan.speeds_kmh[ix.speed_index];
                     let dt_s = model.simulation.dt_s;
                     states.push(quarter_car_initial_state(p));
-                    let (offset, len, spacing_m) = bank.slices[ix.terrain_id as usize];
+                    let (offset, len, cells_per_m) = bank.slices[ix.terrain_id as usize];
                     RunSpec {
                         design: (ix.design_id - first_design) as u32,
                         terrain_offset: offset,
                         terrain_len: len,
-                        spacing_m,
+                        cells_per_m,
                         speed_mps: (speed_kmh / 3.6) as f32,
                         dt_s: dt_s as f32,
                         steps: plan.steps(model, terrain, speed_kmh),

@@ -32,6 +32,7 @@ pub fn gather_hsu(p: &[&HsuParams<f32>; LANES]) -> Option<HsuParams<F32x8>> {
         spring_is_gas: uniform(p, |q| q.spring_is_gas)?,
         damper_is_linear: uniform(p, |q| q.damper_is_linear)?,
         arm_length_m: lanes(p, |q| q.arm_length_m),
+        inv_arm_length_per_m: lanes(p, |q| q.inv_arm_length_per_m),
         sin_arm_rebound: lanes(p, |q| q.sin_arm_rebound),
         cos_crank_phase: lanes(p, |q| q.cos_crank_phase),
         sin_crank_phase: lanes(p, |q| q.sin_crank_phase),
@@ -53,16 +54,19 @@ pub fn gather_hsu(p: &[&HsuParams<f32>; LANES]) -> Option<HsuParams<F32x8>> {
         g_valve_min: lanes(p, |q| q.g_valve_min),
         g_valve_max: lanes(p, |q| q.g_valve_max),
         g_port: lanes(p, |q| q.g_port),
+        inv_g_port_sq: lanes(p, |q| q.inv_g_port_sq),
         g_relief_max: lanes(p, |q| q.g_relief_max),
         relief_crack_pa: lanes(p, |q| q.relief_crack_pa),
         relief_full_pa: lanes(p, |q| q.relief_full_pa),
+        sqrt_relief_full_pa: lanes(p, |q| q.sqrt_relief_full_pa),
+        inv_relief_span_per_pa: lanes(p, |q| q.inv_relief_span_per_pa),
         bump_stop_stiffness_n_per_m: lanes(p, |q| q.bump_stop_stiffness_n_per_m),
         bump_stop_cubic_n_per_m3: lanes(p, |q| q.bump_stop_cubic_n_per_m3),
         rebound_stop_stiffness_n_per_m: lanes(p, |q| q.rebound_stop_stiffness_n_per_m),
         rebound_stop_cubic_n_per_m3: lanes(p, |q| q.rebound_stop_cubic_n_per_m3),
         stop_damping_ns_per_m: lanes(p, |q| q.stop_damping_ns_per_m),
         seal_force_n: lanes(p, |q| q.seal_force_n),
-        friction_velocity_scale_mps: lanes(p, |q| q.friction_velocity_scale_mps),
+        inv_friction_velocity_scale_s_per_m: lanes(p, |q| q.inv_friction_velocity_scale_s_per_m),
     })
 }
 
@@ -84,7 +88,7 @@ pub fn gather_control(p: &[&ControlParams<f32>; LANES]) -> Option<ControlParams<
         u_ff: lanes(p, |q| q.u_ff),
         pid_sample_steps: uniform(p, |q| q.pid_sample_steps)?,
         pid_sample_period_s: lanes(p, |q| q.pid_sample_period_s),
-        valve_time_constant_s: lanes(p, |q| q.valve_time_constant_s),
+        inv_valve_time_constant_per_s: lanes(p, |q| q.inv_valve_time_constant_per_s),
         force_ref_n: lanes(p, |q| q.force_ref_n),
     })
 }
@@ -96,6 +100,8 @@ pub fn gather_quarter_car(p: &[&QuarterCarParams<f32>; LANES]) -> Option<Quarter
         control: gather_control(&(*p).map(|q| &q.control))?,
         sprung_mass_kg: lanes(p, |q| q.sprung_mass_kg),
         unsprung_mass_kg: lanes(p, |q| q.unsprung_mass_kg),
+        inv_sprung_mass_per_kg: lanes(p, |q| q.inv_sprung_mass_per_kg),
+        inv_unsprung_mass_per_kg: lanes(p, |q| q.inv_unsprung_mass_per_kg),
         contact_stiffness_n_per_m: lanes(p, |q| q.contact_stiffness_n_per_m),
         contact_damping_ns_per_m: lanes(p, |q| q.contact_damping_ns_per_m),
         gravity_mps2: lanes(p, |q| q.gravity_mps2),
@@ -138,9 +144,7 @@ fn run_group(plan: &Plan, jobs: &[&Job]) -> Vec<(usize, RunResult)> {
     let lane = |i: usize| jobs[i.min(jobs.len() - 1)];
     let params: [&QuarterCarParams<f32>; LANES] = std::array::from_fn(|i| lane(i).params);
     let p = gather_quarter_car(&params).expect("groups share their discrete settings");
-    let roads = LaneRoads {
-        roads: std::array::from_fn(|i| lane(i).road),
-    };
+    let roads = LaneRoads::new(std::array::from_fn(|i| lane(i).road));
     let dt_s = F32x8(std::array::from_fn(|i| lane(i).dt_s));
     // Lanes past the group's jobs repeat the last one with no steps to take.
     let step_end = U32x8(std::array::from_fn(|i| {
@@ -216,7 +220,7 @@ pub fn run_range_lanes(plan: &Plan, prepared: &Prepared<f32>, runs: Range<u64>) 
                     params,
                     road: Road {
                         z_m: &profile.z_m,
-                        spacing_m: profile.spacing_m,
+                        cells_per_m: profile.cells_per_m,
                         speed_mps: (speed_kmh / 3.6) as f32,
                     },
                     dt_s: dt_s as f32,

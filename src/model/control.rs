@@ -39,7 +39,8 @@ pub struct ControlParams<R> {
     /// Steps between controller samples (f_ctrl = 1 / (steps dt)).
     pub pid_sample_steps: u32,
     pub pid_sample_period_s: R,
-    pub valve_time_constant_s: R,
+    /// 1/τ_v of the valve's first-order lag, 1/s.
+    pub inv_valve_time_constant_per_s: R,
     pub force_ref_n: R,
 }
 
@@ -63,7 +64,7 @@ impl<R: Real> ControlParams<R> {
             u_ff: f(c.pid.u_ff),
             pid_sample_steps: steps,
             pid_sample_period_s: f(steps as f64 * dt_s),
-            valve_time_constant_s: f(c.pid.valve_time_constant_s),
+            inv_valve_time_constant_per_s: f(1.0 / c.pid.valve_time_constant_s),
             force_ref_n: f(c.pid.force_ref_n),
         }
     }

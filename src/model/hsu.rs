@@ -31,6 +31,8 @@ pub struct HsuParams<R> {
     /// 1: the linear test dashpot; 0: the conductance network.
     pub damper_is_linear: u32,
     pub arm_length_m: R,
+    /// 1/L_a, 1/m.
+    pub inv_arm_length_per_m: R,
     pub sin_arm_rebound: R,
     /// cos β and sin β of the crank phase.
     pub cos_crank_phase: R,
@@ -56,16 +58,22 @@ pub struct HsuParams<R> {
     pub g_valve_min: R,
     pub g_valve_max: R,
     pub g_port: R,
+    /// 1/g_port².
+    pub inv_g_port_sq: R,
     pub g_relief_max: R,
     pub relief_crack_pa: R,
     pub relief_full_pa: R,
+    /// sqrt(p_full) and 1/(p_full − p_crack).
+    pub sqrt_relief_full_pa: R,
+    pub inv_relief_span_per_pa: R,
     pub bump_stop_stiffness_n_per_m: R,
     pub bump_stop_cubic_n_per_m3: R,
     pub rebound_stop_stiffness_n_per_m: R,
     pub rebound_stop_cubic_n_per_m3: R,
     pub stop_damping_ns_per_m: R,
     pub seal_force_n: R,
-    pub friction_velocity_scale_mps: R,
+    /// 1/v_ε, s/m.
+    pub inv_friction_velocity_scale_s_per_m: R,
 }
 
 impl<R: Real> HsuParams<R> {
@@ -88,6 +96,7 @@ impl<R: Real> HsuParams<R> {
             spring_is_gas: (s.spring == SpringKind::Gas) as u32,
             damper_is_linear: (d.model == DamperKind::Linear) as u32,
             arm_length_m: f(s.arm_length_m),
+            inv_arm_length_per_m: f(1.0 / s.arm_length_m),
             sin_arm_rebound: f(s.arm_angle_rebound_rad.sin()),
             cos_crank_phase: f(s.crank_phase_rad.cos()),
             sin_crank_phase: f(s.crank_phase_rad.sin()),
@@ -111,16 +120,25 @@ impl<R: Real> HsuParams<R> {
             g_valve_min: g(d.valve_area_min_m2),
             g_valve_max: g(d.valve_area_max_m2),
             g_port: g(d.port_area_m2),
+            inv_g_port_sq: f(1.0
+                / orifice_conductance(
+                    d.discharge_coefficient,
+                    d.port_area_m2,
+                    d.fluid_density_kg_per_m3,
+                )
+                .powi(2)),
             g_relief_max: g(d.relief_area_m2),
             relief_crack_pa: f(d.relief_crack_pa),
             relief_full_pa: f(d.relief_full_pa),
+            sqrt_relief_full_pa: f(d.relief_full_pa.sqrt()),
+            inv_relief_span_per_pa: f(1.0 / (d.relief_full_pa - d.relief_crack_pa)),
             bump_stop_stiffness_n_per_m: f(s.stops.bump_stiffness_n_per_m),
             bump_stop_cubic_n_per_m3: f(s.stops.bump_cubic_n_per_m3),
             rebound_stop_stiffness_n_per_m: f(s.stops.rebound_stiffness_n_per_m),
             rebound_stop_cubic_n_per_m3: f(s.stops.rebound_cubic_n_per_m3),
             stop_damping_ns_per_m: f(s.stops.damping_ns_per_m),
             seal_force_n: f(s.friction.seal_force_n),
-            friction_velocity_scale_mps: f(s.friction.velocity_scale_mps),
+            inv_friction_velocity_scale_s_per_m: f(1.0 / s.friction.velocity_scale_mps),
         }
     }
 }
@@ -152,7 +170,7 @@ pub struct Kinematics<R> {
 #[inline(always)]
 pub fn kinematics<R: Real>(p: &HsuParams<R>, travel_m: R) -> Kinematics<R> {
     let travel_in = travel_m.clamp(R::ZERO, p.travel_max_m);
-    let sin_theta = (travel_in / p.arm_length_m + p.sin_arm_rebound).clamp(-R::ONE, R::ONE);
+    let sin_theta = (travel_in * p.inv_arm_length_per_m + p.sin_arm_rebound).clamp(-R::ONE, R::ONE);
     let cos_theta = (R::ONE - sin_theta * sin_theta).sqrt();
     let sin_phi = sin_theta * p.cos_crank_phase + cos_theta * p.sin_crank_phase;
     let cos_phi = cos_theta * p.cos_crank_phase - sin_theta * p.sin_crank_phase;
@@ -195,15 +213,15 @@ pub fn spring_force_n<R: Real>(p: &HsuParams<R>, travel_m: R, kin: &Kinematics<R
 pub fn damper_conductance<R: Real>(p: &HsuParams<R>, flow_m3ps: R, valve_opening: R) -> R {
     let g_check = R::select(flow_m3ps.gt(R::ZERO), p.g_bump, p.g_rebound);
     let g_valve = p.g_valve_min + valve_opening * (p.g_valve_max - p.g_valve_min);
-    series_conductance(p.g_bleed + g_check + g_valve, p.g_port)
+    let g_parallel = p.g_bleed + g_check + g_valve;
+    // series_conductance(g_parallel, g_port), as g / sqrt(1 + g²/g_port²): one division.
+    g_parallel / (R::ONE + g_parallel * g_parallel * p.inv_g_port_sq).sqrt()
 }
 
 /// Relief-valve conductance g_rv(Δp) = g_rv,max clamp((Δp − p_crack)/(p_full − p_crack), 0, 1).
 #[inline(always)]
 pub fn relief_conductance<R: Real>(p: &HsuParams<R>, dp_pa: R) -> R {
-    p.g_relief_max
-        * ((dp_pa - p.relief_crack_pa) / (p.relief_full_pa - p.relief_crack_pa))
-            .clamp(R::ZERO, R::ONE)
+    p.g_relief_max * ((dp_pa - p.relief_crack_pa) * p.inv_relief_span_per_pa).clamp(R::ZERO, R::ONE)
 }
 
 /// Newton iterations on the relief valve's opening range; the iteration is monotone from above
@@ -224,9 +242,9 @@ pub fn damper_pressure_drop_pa<R: Real>(p: &HsuParams<R>, flow_m3ps: R, g_eff: R
     let y_open = q / (g_eff + p.g_relief_max);
     let open = (y_open * y_open).ge(p.relief_full_pa);
     let opening = !(closed | open);
-    let mut y = y_closed.min(p.relief_full_pa.sqrt());
+    let mut y = y_closed.min(p.sqrt_relief_full_pa);
     if opening.any() {
-        let k = p.g_relief_max / (p.relief_full_pa - p.relief_crack_pa);
+        let k = p.g_relief_max * p.inv_relief_span_per_pa;
         let b = g_eff - k * p.relief_crack_pa;
         for _ in 0..RELIEF_NEWTON_ITERATIONS {
             let h = k * y * y * y + b * y - q;
@@ -281,10 +299,18 @@ pub fn stop_force_n<R: Real>(p: &HsuParams<R>, travel_m: R, travel_rate_mps: R) 
     (force_n, on_bump | on_rebound)
 }
 
-/// Seal friction F_c tanh(δ̇ / v_ε), a smooth Coulomb law.
+/// Seal friction F_c tanh(δ̇ / v_ε), a smooth Coulomb law (exactly 0 where F_c = 0).
 #[inline(always)]
 pub fn friction_force_n<R: Real>(p: &HsuParams<R>, travel_rate_mps: R) -> R {
-    p.seal_force_n * (travel_rate_mps / p.friction_velocity_scale_mps).model_tanh()
+    let has_friction = !p.seal_force_n.le(R::ZERO);
+    if !has_friction.any() {
+        return R::ZERO;
+    }
+    R::select(
+        has_friction,
+        p.seal_force_n * (travel_rate_mps * p.inv_friction_velocity_scale_s_per_m).model_tanh(),
+        R::ZERO,
+    )
 }
 
 /// Everything the unit does at one instant.
@@ -336,8 +362,7 @@ pub fn valve_opening_for_force<R: Real>(
     force_n: R,
 ) -> (R, R) {
     let g_needed = flow_m3ps.abs() * (p.piston_area_m2 * motion_ratio / force_n).sqrt();
-    let g_parallel =
-        R::ONE / (R::ONE / (g_needed * g_needed) - R::ONE / (p.g_port * p.g_port)).sqrt();
+    let g_parallel = g_needed / (R::ONE - g_needed * g_needed * p.inv_g_port_sq).sqrt();
     let g_check = R::select(flow_m3ps.gt(R::ZERO), p.g_bump, p.g_rebound);
     let g_valve = g_parallel - p.g_bleed - g_check;
     let u_raw = (g_valve - p.g_valve_min) / (p.g_valve_max - p.g_valve_min);

@@ -19,6 +19,9 @@ pub struct QuarterCarParams<R> {
     pub control: ControlParams<R>,
     pub sprung_mass_kg: R,
     pub unsprung_mass_kg: R,
+    /// 1/m_s and 1/m_u, 1/kg.
+    pub inv_sprung_mass_per_kg: R,
+    pub inv_unsprung_mass_per_kg: R,
     pub contact_stiffness_n_per_m: R,
     pub contact_damping_ns_per_m: R,
     pub gravity_mps2: R,
@@ -92,6 +95,8 @@ impl<R: Real> QuarterCarParams<R> {
             control: ControlParams::new(&m.control, m.simulation.dt_s),
             sprung_mass_kg: f(m.vehicle.sprung_mass_kg),
             unsprung_mass_kg: f(m.vehicle.unsprung_mass_kg),
+            inv_sprung_mass_per_kg: f(1.0 / m.vehicle.sprung_mass_kg),
+            inv_unsprung_mass_per_kg: f(1.0 / m.vehicle.unsprung_mass_kg),
             contact_stiffness_n_per_m: f(m.vehicle.contact_stiffness_n_per_m),
             contact_damping_ns_per_m: f(m.vehicle.contact_damping_ns_per_m),
             gravity_mps2: f(G_MPS2),
@@ -161,10 +166,10 @@ pub fn quarter_car_derivative<R: Real>(
     let travel_rate_mps = x.wheel_v_mps - x.hull_v_mps;
     let unit = unit_force(&p.hsu, travel_m, travel_rate_mps, x.valve_opening);
     let contact_n = contact_force_n(p, road_z_m, road_rate_mps, x.wheel_z_m, x.wheel_v_mps);
-    let hull_accel_mps2 = unit.total_n / p.sprung_mass_kg - p.gravity_mps2;
-    let wheel_accel_mps2 = (contact_n - unit.total_n) / p.unsprung_mass_kg - p.gravity_mps2;
+    let hull_accel_mps2 = unit.total_n * p.inv_sprung_mass_per_kg - p.gravity_mps2;
+    let wheel_accel_mps2 = (contact_n - unit.total_n) * p.inv_unsprung_mass_per_kg - p.gravity_mps2;
     let valve_rate = if p.valve_is_state != 0 {
-        (valve_cmd - x.valve_opening) / p.control.valve_time_constant_s
+        (valve_cmd - x.valve_opening) * p.control.inv_valve_time_constant_per_s
     } else {
         R::ZERO
     };
@@ -209,7 +214,8 @@ pub fn state_axpy<R: Real>(
 #[derive(Clone, Copy, Debug)]
 pub struct Road<'a, R> {
     pub z_m: &'a [R],
-    pub spacing_m: R,
+    /// 1/spacing of the stored samples, 1/m.
+    pub cells_per_m: R,
     pub speed_mps: R,
 }
 
@@ -221,26 +227,51 @@ pub trait RoadInput<R: Real> {
 impl<R: Scalar> RoadInput<R> for Road<'_, R> {
     #[inline(always)]
     fn road_input(&self, t_s: R) -> (R, R) {
-        let (z, slope) = terrain_sample(self.z_m, self.spacing_m, self.speed_mps * t_s);
+        let (z, slope) = terrain_sample(self.z_m, self.cells_per_m, self.speed_mps * t_s);
         (z, self.speed_mps * slope)
     }
 }
 
-/// Eight roads, one per lane of [`F32x8`]; each lane reads its own profile exactly as the
-/// scalar [`Road`] does.
+/// Eight roads, one per lane of [`F32x8`]: the arithmetic of [`terrain_sample`] done for all
+/// lanes at once, with each lane's two samples loaded from its own profile.
 #[derive(Clone, Copy, Debug)]
 pub struct LaneRoads<'a> {
-    pub roads: [Road<'a, f32>; LANES],
+    pub z_m: [&'a [f32]; LANES],
+    pub cells_per_m: F32x8,
+    pub speed_mps: F32x8,
+    /// Index of each profile's last sample, as f32.
+    pub last: F32x8,
+}
+
+impl<'a> LaneRoads<'a> {
+    pub fn new(roads: [Road<'a, f32>; LANES]) -> Self {
+        LaneRoads {
+            z_m: roads.map(|r| r.z_m),
+            cells_per_m: F32x8(roads.map(|r| r.cells_per_m)),
+            speed_mps: F32x8(roads.map(|r| r.speed_mps)),
+            last: F32x8(roads.map(|r| (r.z_m.len() - 1) as f32)),
+        }
+    }
 }
 
 impl RoadInput<F32x8> for LaneRoads<'_> {
     #[inline(always)]
     fn road_input(&self, t_s: F32x8) -> (F32x8, F32x8) {
-        let (mut z, mut rate) = (F32x8::ZERO, F32x8::ZERO);
-        for (i, road) in self.roads.iter().enumerate() {
-            (z.0[i], rate.0[i]) = road.road_input(t_s.0[i]);
+        let cell = (self.speed_mps * t_s * self.cells_per_m).max(F32x8::ZERO);
+        let beyond = cell.ge(self.last);
+        let (mut z0, mut z1, mut z_last, mut base) =
+            (F32x8::ZERO, F32x8::ZERO, F32x8::ZERO, F32x8::ZERO);
+        for i in 0..LANES {
+            let z = self.z_m[i];
+            let last = z.len() - 1;
+            let k = (cell.0[i] as usize).min(last - 1);
+            (z0.0[i], z1.0[i], z_last.0[i], base.0[i]) = (z[k], z[k + 1], z[last], k as f32);
         }
-        (z, rate)
+        let frac = (cell - base).min(F32x8::ONE);
+        let slope = (z1 - z0) * self.cells_per_m;
+        let z = F32x8::select(beyond, z_last, z0 + frac * (z1 - z0));
+        let slope = F32x8::select(beyond, F32x8::ZERO, slope);
+        (z, self.speed_mps * slope)
     }
 }
 
@@ -260,6 +291,13 @@ pub fn state_select<R: Real>(
     }
 }
 
+/// The road at the start of step k, t = k dt: the end of step k − 1, so each step hands its
+/// end to the next.
+#[inline(always)]
+pub fn road_at_step<R: Real>(road: &impl RoadInput<R>, step: u32, dt_s: R) -> (R, R) {
+    road.road_input(R::from_f64(step as f64) * dt_s)
+}
+
 /// The RK4 weights: a + 2b + 2c + d.
 #[inline(always)]
 pub fn rk4_sum<R: Real>(a: R, b: R, c: R, d: R) -> R {
@@ -267,24 +305,24 @@ pub fn rk4_sum<R: Real>(a: R, b: R, c: R, d: R) -> R {
     a + two * b + two * c + d
 }
 
-/// Classical RK4 over one step from t_k = k dt; returns the new state and the outputs at the
-/// step's start (the k1 evaluation, which the metrics sample).
+/// Classical RK4 over one step from t_k = k dt, given the road at t_k; returns the new state,
+/// the outputs at the step's start (the k1 evaluation, which the metrics sample) and the road at
+/// t_k+1.
 #[inline(always)]
 pub fn quarter_car_rk4_step<R: Real>(
     p: &QuarterCarParams<R>,
     x: &QuarterCarState<R>,
     road: &impl RoadInput<R>,
+    road_start: (R, R),
     step: u32,
     dt_s: R,
     valve_cmd: R,
-) -> (QuarterCarState<R>, QuarterCarOutputs<R>) {
+) -> (QuarterCarState<R>, QuarterCarOutputs<R>, (R, R)) {
     let half = R::from_f64(0.5);
-    let t0 = R::from_f64(step as f64) * dt_s;
     let t_half = (R::from_f64(step as f64) + half) * dt_s;
-    let t1 = R::from_f64(step as f64 + 1.0) * dt_s;
-    let (r0, v0) = road.road_input(t0);
+    let (r0, v0) = road_start;
     let (rh, vh) = road.road_input(t_half);
-    let (r1, v1) = road.road_input(t1);
+    let (r1, v1) = road_at_step(road, step + 1, dt_s);
     let (k1, out) = quarter_car_derivative(p, x, r0, v0, valve_cmd);
     let (k2, _) = quarter_car_derivative(p, &state_axpy(x, half * dt_s, &k1), rh, vh, valve_cmd);
     let (k3, _) = quarter_car_derivative(p, &state_axpy(x, half * dt_s, &k2), rh, vh, valve_cmd);
@@ -314,7 +352,7 @@ pub fn quarter_car_rk4_step<R: Real>(
                     k4.valve_opening,
                 ),
     };
-    (next, out)
+    (next, out, (r1, v1))
 }
 
 /// How a run ended.
@@ -382,6 +420,7 @@ pub fn quarter_car_advance<R: Real>(
     mut observe: impl FnMut(u32, &QuarterCarState<R>, &QuarterCarOutputs<R>, R),
 ) {
     let static_contact_n = p.static_contact_force_n();
+    let mut road_start = road_at_step(road, steps.start, dt_s);
     for step in steps {
         let active = step_end.above(step) & !run.diverged.nonzero();
         if !active.any() {
@@ -404,7 +443,9 @@ pub fn quarter_car_advance<R: Real>(
         if p.valve_is_state == 0 {
             x_step.valve_opening = run.ctrl.u_cmd;
         }
-        let (next, out) = quarter_car_rk4_step(p, &x_step, road, step, dt_s, run.ctrl.u_cmd);
+        let (next, out, road_end) =
+            quarter_car_rk4_step(p, &x_step, road, road_start, step, dt_s, run.ctrl.u_cmd);
+        road_start = road_end;
         observe(step, &x_step, &out, run.ctrl.u_cmd);
         run.acc.sample(
             &Sample {

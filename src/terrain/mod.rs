@@ -9,6 +9,8 @@ use std::f64::consts::PI;
 #[derive(Clone, Debug)]
 pub struct Profile<R> {
     pub spacing_m: R,
+    /// 1/spacing, 1/m.
+    pub cells_per_m: R,
     pub z_m: Vec<R>,
 }
 
@@ -137,6 +139,7 @@ impl Terrain {
         let n = (self.length_m() / spacing_m).ceil() as usize + 2;
         Profile {
             spacing_m: R::from_f64(spacing_m),
+            cells_per_m: R::from_f64(1.0 / spacing_m),
             z_m: (0..n)
                 .map(|i| R::from_f64(self.elevation_m(i as f64 * spacing_m)))
                 .collect(),
@@ -153,17 +156,18 @@ fn periodic(s: f64, wavelength_m: f64, waves: u32, shape: impl Fn(f64) -> f64) -
     }
 }
 
-/// Elevation and slope at x by linear interpolation of the stored samples: (z m, dz/dx).
-/// Twin of `terrain_sample` in `shaders/terrain.wgsl` (which reads the profile from the bank).
+/// Elevation and slope at x by linear interpolation of the stored samples: (z m, dz/dx),
+/// with cell = x / spacing computed as x · `cells_per_m`. Twin of `terrain_sample` in
+/// `shaders/terrain.wgsl` (which reads the profile from the bank).
 #[inline(always)]
-pub fn terrain_sample<R: Scalar>(z_m: &[R], spacing_m: R, x_m: R) -> (R, R) {
+pub fn terrain_sample<R: Scalar>(z_m: &[R], cells_per_m: R, x_m: R) -> (R, R) {
     let last = z_m.len() - 1;
-    if x_m.ge(R::from_f64(last as f64) * spacing_m) {
+    let cell = (x_m * cells_per_m).max(R::ZERO);
+    if cell.ge(R::from_f64(last as f64)) {
         return (z_m[last], R::ZERO);
     }
-    let cell = (x_m / spacing_m).max(R::ZERO);
     let i = (cell.lane(0) as usize).min(last - 1);
     let frac = (cell - R::from_f64(i as f64)).min(R::ONE);
-    let slope = (z_m[i + 1] - z_m[i]) / spacing_m;
+    let slope = (z_m[i + 1] - z_m[i]) * cells_per_m;
     (z_m[i] + frac * (z_m[i + 1] - z_m[i]), slope)
 }
