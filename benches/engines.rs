@@ -7,7 +7,6 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use hydrogas::bench::bench_plan;
 use hydrogas::engine::cpu::{run_range, CpuPrecision, Prepared};
 use hydrogas::engine::gpu::GpuEngine;
-use hydrogas::real::Real;
 use hydrogas::study::plan::Plan;
 
 const STEPS: u32 = 2000;
