@@ -10,14 +10,34 @@ use hydrogas::error::{Error, Result};
 use hydrogas::study::plan::Plan;
 use std::time::Instant;
 
-fn cpu_rate<R: CpuPrecision>(plan: &Plan) -> (u64, f64) {
-    let prepared = Prepared::<R>::new(plan);
-    let start = Instant::now();
-    let steps: u64 = run_range(plan, &prepared, 0..plan.runs())
+/// Run-steps up to which a measurement is repeated three times and the fastest kept (warm
+/// caches and threads; longer ones are timed once).
+const REPEAT_BELOW_RUN_STEPS: u64 = 50_000_000;
+
+/// (run-steps, seconds) of the fastest of the repetitions of `work`.
+fn timed(run_steps: u64, mut work: impl FnMut() -> Result<u64>) -> Result<(u64, f64)> {
+    let repeats = if run_steps < REPEAT_BELOW_RUN_STEPS {
+        3
+    } else {
+        1
+    };
+    let mut best = (0, f64::INFINITY);
+    for _ in 0..repeats {
+        let start = Instant::now();
+        let steps = work()?;
+        let s = start.elapsed().as_secs_f64();
+        if s < best.1 {
+            best = (steps, s);
+        }
+    }
+    Ok(best)
+}
+
+fn cpu_steps<R: CpuPrecision>(plan: &Plan, prepared: &Prepared<R>) -> Result<u64> {
+    Ok(run_range(plan, prepared, 0..plan.runs())
         .iter()
         .map(|r| r.steps as u64)
-        .sum();
-    (steps, start.elapsed().as_secs_f64())
+        .sum())
 }
 
 pub fn bench(sizes: &[u64], steps: u32, threads: Option<usize>, cpu_only: bool) -> Result<()> {
@@ -30,7 +50,7 @@ pub fn bench(sizes: &[u64], steps: u32, threads: Option<usize>, cpu_only: bool) 
             .collect()
     };
     println!(
-        "workload: on-off sky-hook, ideal valve, paper course at 40 km/h, {steps} steps per run; cpu engine on {} threads",
+        "workload: on-off sky-hook, ideal valve, paper course at 40 km/h, {steps} steps per run; cpu engine on {} threads; fastest of 3 below 5e7 run-steps",
         pool.current_num_threads()
     );
     println!(
@@ -39,10 +59,18 @@ pub fn bench(sizes: &[u64], steps: u32, threads: Option<usize>, cpu_only: bool) 
     );
     for &runs in sizes {
         let plan = bench_plan(runs, steps)?;
+        let planned = runs * steps as u64;
+        let (p32, p64) = (Prepared::<f32>::new(&plan), Prepared::<f64>::new(&plan));
         let mut rates = Vec::new();
         for (name, (n, s)) in [
-            ("cpu f32", pool.install(|| cpu_rate::<f32>(&plan))),
-            ("cpu f64", pool.install(|| cpu_rate::<f64>(&plan))),
+            (
+                "cpu f32",
+                pool.install(|| timed(planned, || cpu_steps(&plan, &p32)))?,
+            ),
+            (
+                "cpu f64",
+                pool.install(|| timed(planned, || cpu_steps(&plan, &p64)))?,
+            ),
         ] {
             println!(
                 "{name:<48} {runs:>8} {n:>12} {s:>9.3} {:>14.4e}",
@@ -50,14 +78,13 @@ pub fn bench(sizes: &[u64], steps: u32, threads: Option<usize>, cpu_only: bool) 
             );
             rates.push((name.to_string(), n as f64 / s));
         }
-        let prepared = Prepared::<f32>::new(&plan);
         for g in &gpus {
-            let start = Instant::now();
-            let results = g
-                .run_range(&plan, &prepared, 0..plan.runs())
-                .map_err(|e| Error::Run(format!("{}: {e}", g.adapter.label())))?;
-            let s = start.elapsed().as_secs_f64();
-            let n: u64 = results.iter().map(|r| r.steps as u64).sum();
+            let (n, s) = timed(planned, || {
+                let results = g
+                    .run_range(&plan, &p32, 0..plan.runs())
+                    .map_err(|e| Error::Run(format!("{}: {e}", g.adapter.label())))?;
+                Ok(results.iter().map(|r| r.steps as u64).sum())
+            })?;
             let name = format!("gpu f32 {}", g.adapter.name);
             println!(
                 "{name:<48} {runs:>8} {n:>12} {s:>9.3} {:>14.4e}",

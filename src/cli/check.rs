@@ -1,11 +1,10 @@
 //! `hydrogas check`: validate a study and print its plan, its size and an estimate of its time.
 
 use super::thread_pool;
-use hydrogas::engine::cpu::{run_one, Prepared};
+use hydrogas::engine::cpu::{run_range, CpuPrecision, Prepared};
 use hydrogas::engine::Precision;
 use hydrogas::error::Result;
 use hydrogas::metrics::FLOAT_METRICS;
-use hydrogas::real::Scalar;
 use hydrogas::study::plan::{DesignState, Plan};
 use hydrogas::study::Study;
 use std::path::Path;
@@ -79,21 +78,17 @@ pub fn check(study_path: &Path, precision: Precision, threads: Option<usize>) ->
         (plan.runs() as f64 * columns as f64 * 8.0) / (1 << 20) as f64,
         columns
     );
-    if let Some(first) = (0..plan.runs()).find(|&id| {
-        matches!(
-            plan.designs[plan.run_index(id).design_id as usize].state,
-            DesignState::Ready(..)
-        )
-    }) {
-        let rate = match precision {
-            Precision::F32 => calibrate::<f32>(&plan, first),
-            Precision::F64 => calibrate::<f64>(&plan, first),
-        };
-        let threads = pool.current_num_threads();
-        let secs = total_steps as f64 / (rate * threads as f64);
+    if total_steps > 0 {
+        let sample = plan.runs().min(256);
+        let rate = pool.install(|| match precision {
+            Precision::F32 => calibrate::<f32>(&plan, sample),
+            Precision::F64 => calibrate::<f64>(&plan, sample),
+        });
         println!(
-            "estimate   {secs:.1} s on the CPU engine ({}, {threads} threads; {:.3e} run-steps/s per thread measured on run {first})",
+            "estimate   {:.1} s on the CPU engine ({}, {} threads; {:.3e} run-steps/s measured on the first {sample} runs)",
+            total_steps as f64 / rate,
             precision.as_str(),
+            pool.current_num_threads(),
             rate
         );
     }
@@ -101,10 +96,13 @@ pub fn check(study_path: &Path, precision: Precision, threads: Option<usize>) ->
     Ok(())
 }
 
-/// Single-thread run-steps per second of one run of the plan.
-fn calibrate<R: Scalar>(plan: &Plan, run_id: u64) -> f64 {
+/// Run-steps per second of the CPU engine on the first `runs` runs of the plan.
+fn calibrate<R: CpuPrecision>(plan: &Plan, runs: u64) -> f64 {
     let prepared = Prepared::<R>::new(plan);
     let start = Instant::now();
-    let r = run_one(plan, &prepared, run_id);
-    r.steps.max(1) as f64 / start.elapsed().as_secs_f64().max(1e-9)
+    let steps: u64 = run_range(plan, &prepared, 0..runs)
+        .iter()
+        .map(|r| r.steps as u64)
+        .sum();
+    steps.max(1) as f64 / start.elapsed().as_secs_f64().max(1e-9)
 }

@@ -25,11 +25,14 @@ pub fn info(threads: Option<usize>) -> Result<()> {
     }
     let pool = thread_pool(threads)?;
     println!(
-        "cpu engine: {} threads (rayon), {} runs per lane group ({} f32 lanes of {} bits)",
+        "cpu engine: {} threads (rayon); f32 runs {} per lane group, {}",
         pool.current_num_threads(),
         hydrogas::real::LANES,
-        hydrogas::real::LANES,
-        hydrogas::real::LANES * 32
+        if hydrogas::engine::lanes::uses_avx2() {
+            "compiled for AVX2 (one 256-bit register per group)"
+        } else {
+            "without AVX2 (the compiler's baseline vectors)"
+        }
     );
     Ok(())
 }

@@ -190,9 +190,17 @@ unsafe fn run_group_avx2(plan: &Plan, jobs: &[&Job]) -> Vec<(usize, RunResult)> 
     run_group(plan, jobs)
 }
 
+/// Whether lane groups run the AVX2 build on this processor.
+pub fn uses_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::arch::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
 fn run_group_best(plan: &Plan, jobs: &[&Job]) -> Vec<(usize, RunResult)> {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    if uses_avx2() {
         // SAFETY: the CPU has AVX2, the only feature the function is compiled for.
         return unsafe { run_group_avx2(plan, jobs) };
     }
