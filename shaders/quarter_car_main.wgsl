@@ -14,7 +14,7 @@ struct Chunk {
     runs: u32,
     steps: u32,
     row_width: u32,
-    pad: u32,
+    one: f32,
 }
 
 @group(0) @binding(0) var<storage, read> designs: array<QuarterCarParams>;
@@ -29,6 +29,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= chunk.runs) {
         return;
     }
+    opaque_one = chunk.one;
     let spec = run_specs[i];
     var run = states[i];
     if (run.step >= spec.steps || run.diverged != 0u) {

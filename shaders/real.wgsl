@@ -37,6 +37,11 @@ fn model_tanh(x: f32) -> f32 {
     return 1.0 - 2.0 / (model_exp2(2.0 * x * LOG2_E) + 1.0);
 }
 
+// 1.0, set by the entry point from a uniform so that the compiler cannot know it: multiplying
+// the new sum by it changes no bits, but stops the compiler from simplifying Kahan's
+// (t − sum) − y to zero as if float arithmetic were exact.
+var<private> opaque_one: f32;
+
 struct KahanSum {
     sum: f32,
     compensation: f32,
@@ -45,6 +50,6 @@ struct KahanSum {
 // Returns the sum after adding x (the Rust twin updates in place).
 fn kahan_add(s: KahanSum, x: f32) -> KahanSum {
     let y = x - s.compensation;
-    let t = s.sum + y;
+    let t = (s.sum + y) * opaque_one;
     return KahanSum(t, (t - s.sum) - y);
 }

@@ -374,6 +374,8 @@ impl Real for F32x8 {
 /// Kahan compensated sum, so f32 sums over 10^5–10^6 steps keep f32 accuracy: `compensation`
 /// carries the rounding error of the last addition into the next one (Kahan 1965). The terms
 /// summed by the metrics are non-negative, where its error bound is 2ε independent of n.
+/// (The shader twin multiplies the new sum by a 1.0 the GPU compiler cannot see, which changes
+/// no bits but keeps it from folding (t − sum) − y to zero.)
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default)]
 pub struct KahanSum<R> {

@@ -101,3 +101,37 @@ fn gpu_output_is_identical_across_runs_and_batch_sizes() {
     let d = gpu.run_range(&plan, &prepared, 50..90).unwrap();
     assert_eq!(&a[50..90], &d[..]);
 }
+
+/// Regression: Mesa's shader compiler treats float arithmetic as exact where it may and folded
+/// Kahan's compensation (t − sum) − y to zero, leaving plain f32 sums 5e-5 off over 4e4 steps.
+/// With the compensation kept, the summed metrics agree with the CPU to f32 rounding.
+#[test]
+fn compensated_sums_survive_the_gpu_compiler() {
+    let Some(gpu) = engine() else { return };
+    let plan = plan("paper_csky_sweep.toml");
+    let prepared = Prepared::<f32>::new(&plan);
+    let cpu = run_range(&plan, &prepared, 0..plan.runs());
+    let g = gpu.run_range(&plan, &prepared, 0..plan.runs()).unwrap();
+    for (i, (a, b)) in g.iter().zip(&cpu).enumerate() {
+        let (a, b) = (a.metrics.unwrap(), b.metrics.unwrap());
+        for (name, x, y) in [
+            ("accel_rms_mps2", a.accel_rms_mps2, b.accel_rms_mps2),
+            ("sws_rms_m", a.sws_rms_m, b.sws_rms_m),
+            (
+                "contact_force_rms_ratio",
+                a.contact_force_rms_ratio,
+                b.contact_force_rms_ratio,
+            ),
+            (
+                "damper_power_mean_w",
+                a.damper_power_mean_w,
+                b.damper_power_mean_w,
+            ),
+        ] {
+            assert!(
+                (x - y).abs() <= 2e-6 * y.abs(),
+                "run {i} {name}: gpu {x} vs cpu {y}"
+            );
+        }
+    }
+}

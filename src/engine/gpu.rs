@@ -51,7 +51,8 @@ struct Chunk {
     runs: u32,
     steps: u32,
     row_width: u32,
-    pad: u32,
+    /// 1.0, the shaders' `opaque_one` (keeps compensated sums from being simplified away).
+    one: f32,
 }
 
 /// What `hydrogas info` and the metadata say about an adapter.
@@ -414,7 +415,7 @@ impl GpuEngine {
             runs: n as u32,
             steps: chunk_steps,
             row_width: gx * WORKGROUP_SIZE,
-            pad: 0,
+            one: 1.0,
         };
         let chunk_buf = buffer(
             "chunk",
