@@ -392,3 +392,53 @@ fn gpu_backend_rejects_f64() {
         &["--precision", "f32"],
     );
 }
+
+#[test]
+fn in_plane_studies_run_with_per_station_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, rows) in [("in_plane_bump.toml", 12), ("in_plane_sine.toml", 72)] {
+        let out = tmp(&dir, "ip.arrow");
+        run_ok(&["run", &study(name), "-o", out.to_str().unwrap(), "-q"]);
+        let t = table(&out);
+        assert_eq!(t.num_rows(), rows, "{name}");
+        let status = str_col(&t, "status");
+        assert!((0..t.num_rows()).all(|i| status.value(i) == "ok"), "{name}");
+        let lists = t
+            .column_by_name("sws_range_m_per_station")
+            .unwrap()
+            .as_any()
+            .downcast_ref::<arrow::array::FixedSizeListArray>()
+            .unwrap()
+            .clone();
+        assert_eq!(lists.value_length(), 7);
+        // The row's column is the largest over its stations.
+        let max = f64_col(&t, "sws_range_m");
+        for i in 0..t.num_rows() {
+            let v = lists.value(i);
+            let v = v.as_any().downcast_ref::<Float64Array>().unwrap();
+            let m = v.iter().flatten().fold(f64::MIN, f64::max);
+            assert_eq!(m, max.value(i));
+        }
+        for c in ["pitch_rate_rms_radps", "pitch_accel_peak_radps2"] {
+            assert_eq!(f64_col(&t, c).null_count(), 0);
+        }
+        std::fs::remove_file(&out).unwrap();
+    }
+}
+
+#[test]
+fn in_plane_on_the_gpu_backend_is_refused_before_any_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = tmp(&dir, "ip.arrow");
+    let o = hydrogas(&[
+        "run",
+        &study("in_plane_bump.toml"),
+        "-o",
+        out.to_str().unwrap(),
+        "--backend",
+        "gpu",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--backend cpu"));
+    assert!(!out.exists());
+}

@@ -3,41 +3,77 @@
 
 use super::{RunResult, Status};
 use crate::metrics::Metrics;
+use crate::model::in_plane::{simulate_in_plane, InPlaneMetrics, InPlaneParams};
 use crate::model::quarter_car::{simulate_quarter_car, QuarterCarParams, Road, RunEnd};
 use crate::real::Scalar;
 use crate::study::plan::{DesignState, Plan};
+use crate::study::spec::ModelKind;
 use crate::terrain::Profile;
 use rayon::prelude::*;
 use std::ops::Range;
 
-/// A plan made ready for one precision: run parameters per design, profiles per terrain case.
+/// A plan made ready for one precision: run parameters per design, profiles per terrain case
+/// (bridged by the track for the in-plane model).
 pub struct Prepared<R> {
     designs: Vec<Option<QuarterCarParams<R>>>,
+    in_plane: Vec<Option<InPlaneParams<R>>>,
     profiles: Vec<Profile<R>>,
 }
 
 impl<R: Scalar> Prepared<R> {
     pub fn new(plan: &Plan) -> Self {
+        let ready = |d: &crate::study::plan::Design| match &d.state {
+            DesignState::Ready(model, _) => Some(model.clone()),
+            _ => None,
+        };
+        let in_plane = plan.model() == ModelKind::InPlane;
         let designs = plan
             .designs
             .iter()
-            .map(|d| match &d.state {
-                DesignState::Ready(model, _) => QuarterCarParams::new(model).ok(),
-                _ => None,
+            .map(|d| {
+                ready(d)
+                    .filter(|_| !in_plane)
+                    .and_then(|m| QuarterCarParams::new(&m).ok())
             })
             .collect();
-        let spacing_m = plan.study.base.simulation.terrain_spacing_m;
+        let in_plane_designs = plan
+            .designs
+            .iter()
+            .map(|d| {
+                ready(d)
+                    .filter(|_| in_plane)
+                    .and_then(|m| InPlaneParams::new(&m).ok())
+            })
+            .collect();
+        let base = &plan.study.base;
+        let spacing_m = base.simulation.terrain_spacing_m;
         let profiles = plan
             .terrains
             .iter()
-            .map(|t| t.terrain.profile(spacing_m))
+            .map(|t| {
+                let p = t.terrain.profile(spacing_m);
+                if in_plane {
+                    p.bridged(base.in_plane.track_contact_length_m)
+                } else {
+                    p
+                }
+            })
             .collect();
-        Prepared { designs, profiles }
+        Prepared {
+            designs,
+            in_plane: in_plane_designs,
+            profiles,
+        }
     }
 
-    /// Run parameters of a ready design.
+    /// Quarter-car run parameters of a ready design.
     pub fn design(&self, design_id: u64) -> Option<&QuarterCarParams<R>> {
         self.designs[design_id as usize].as_ref()
+    }
+
+    /// In-plane run parameters of a ready design.
+    pub fn in_plane_design(&self, design_id: u64) -> Option<&InPlaneParams<R>> {
+        self.in_plane[design_id as usize].as_ref()
     }
 
     pub fn profiles(&self) -> &[Profile<R>] {
@@ -53,61 +89,74 @@ pub fn run_result(
     finished: Option<(RunEnd, Metrics)>,
     steps: u32,
 ) -> RunResult {
-    match finished {
-        Some((RunEnd::Ok, metrics)) => RunResult {
-            status: Status::Ok,
-            metrics: Some(metrics),
-            steps,
+    let (status, metrics, steps) = match finished {
+        Some((RunEnd::Ok, metrics)) => (Status::Ok, Some(metrics), steps),
+        Some((RunEnd::Diverged(step), _)) => (Status::Diverged, None, step),
+        None => match plan.designs[design_id as usize].state {
+            DesignState::Invalid(_) => (Status::Invalid, None, 0),
+            _ => (Status::NoEquilibrium, None, 0),
         },
-        Some((RunEnd::Diverged(step), _)) => RunResult {
+    };
+    RunResult {
+        status,
+        metrics,
+        steps,
+        in_plane: None,
+    }
+}
+
+/// The row of an in-plane run: its summary metrics and its per-station detail.
+pub fn in_plane_result(end: RunEnd, m: InPlaneMetrics, steps: u32) -> RunResult {
+    match end {
+        RunEnd::Ok => RunResult {
+            status: Status::Ok,
+            metrics: Some(m.summary()),
+            steps,
+            in_plane: Some(Box::new(m)),
+        },
+        RunEnd::Diverged(step) => RunResult {
             status: Status::Diverged,
             metrics: None,
             steps: step,
+            in_plane: None,
         },
-        None => {
-            let status = match plan.designs[design_id as usize].state {
-                DesignState::Invalid(_) => Status::Invalid,
-                _ => Status::NoEquilibrium,
-            };
-            RunResult {
-                status,
-                metrics: None,
-                steps: 0,
-            }
-        }
     }
 }
 
 /// Simulates one run of the plan.
 pub fn run_one<R: Scalar>(plan: &Plan, prepared: &Prepared<R>, run_id: u64) -> RunResult {
     let ix = plan.run_index(run_id);
-    let (model, params) = match (
-        &plan.designs[ix.design_id as usize].state,
-        prepared.design(ix.design_id),
-    ) {
-        (DesignState::Ready(model, _), Some(p)) => (model, p),
+    let model = match &plan.designs[ix.design_id as usize].state {
+        DesignState::Ready(model, _) => model,
         _ => return run_result(plan, ix.design_id, None, 0),
     };
     let terrain = &plan.terrains[ix.terrain_id as usize].terrain;
     let speed_kmh = plan.speeds_kmh[ix.speed_index];
     let steps = plan.steps(model, terrain, speed_kmh);
-    let dt_s = model.simulation.dt_s;
-    let metrics_from_step = (model.simulation.metrics_from_s / dt_s).ceil() as u32;
+    let dt_s = R::from_f64(model.simulation.dt_s);
+    let metrics_from_step = (model.simulation.metrics_from_s / model.simulation.dt_s).ceil() as u32;
     let profile = &prepared.profiles[ix.terrain_id as usize];
     let road = Road {
         z_m: &profile.z_m,
         cells_per_m: profile.cells_per_m,
         speed_mps: R::from_f64(speed_kmh / 3.6),
     };
-    let finished = simulate_quarter_car(
-        params,
-        &road,
-        R::from_f64(dt_s),
-        steps,
-        metrics_from_step,
-        |_, _, _, _| {},
-    );
-    run_result(plan, ix.design_id, Some(finished), steps)
+    match (
+        prepared.design(ix.design_id),
+        prepared.in_plane_design(ix.design_id),
+    ) {
+        (Some(p), _) => {
+            let finished =
+                simulate_quarter_car(p, &road, dt_s, steps, metrics_from_step, |_, _, _, _| {});
+            run_result(plan, ix.design_id, Some(finished), steps)
+        }
+        (None, Some(p)) => {
+            let (end, m) =
+                simulate_in_plane(p, &road, dt_s, steps, metrics_from_step, |_, _, _| {});
+            in_plane_result(end, m, steps)
+        }
+        (None, None) => run_result(plan, ix.design_id, None, 0),
+    }
 }
 
 /// Simulates a range of runs one run per task on the current rayon pool, in run order.
@@ -126,10 +175,14 @@ pub trait CpuPrecision: Scalar {
     fn run_range(plan: &Plan, prepared: &Prepared<Self>, runs: Range<u64>) -> Vec<RunResult>;
 }
 
-/// f32: eight runs per lane group ([`super::lanes`]), bitwise equal to one run at a time.
+/// f32: quarter-car runs eight per lane group ([`super::lanes`]), bitwise equal to one run at a
+/// time; in-plane runs one at a time.
 impl CpuPrecision for f32 {
     fn run_range(plan: &Plan, prepared: &Prepared<f32>, runs: Range<u64>) -> Vec<RunResult> {
-        super::lanes::run_range_lanes(plan, prepared, runs)
+        match plan.model() {
+            ModelKind::QuarterCar => super::lanes::run_range_lanes(plan, prepared, runs),
+            ModelKind::InPlane => run_range_scalar(plan, prepared, runs),
+        }
     }
 }
 

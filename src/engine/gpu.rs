@@ -29,6 +29,8 @@ pub enum GpuError {
     DeviceLost(String),
     #[error("GPU error: {0}")]
     Other(String),
+    #[error("the GPU engine does not run this model yet: {0}")]
+    Unsupported(String),
 }
 
 /// One run as the shader sees it (`RunSpec` in `quarter_car_main.wgsl`).
@@ -297,6 +299,11 @@ impl GpuEngine {
         prepared: &Prepared<f32>,
         runs: Range<u64>,
     ) -> Result<Vec<RunResult>, GpuError> {
+        if plan.model() != crate::study::spec::ModelKind::QuarterCar {
+            return Err(GpuError::Unsupported(
+                "in-plane; use `--backend cpu`".into(),
+            ));
+        }
         let bank = TerrainBank::new(prepared);
         let bank_bytes = std::mem::size_of_val(bank.z_m.as_slice()) as u64;
         if bank_bytes > self.limits.max_storage_buffer_binding_size {

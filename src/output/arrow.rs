@@ -5,9 +5,15 @@
 
 use crate::engine::RunResult;
 use crate::error::{Error, Result};
+use crate::metrics::Metrics;
 use crate::metrics::FLOAT_METRICS;
+use crate::model::in_plane::SeatMetrics;
 use crate::study::plan::{DesignState, Plan};
-use arrow::array::{ArrayRef, Float64Array, StringArray, UInt32Array, UInt64Array};
+use crate::study::spec::ModelKind;
+use arrow::array::{
+    ArrayRef, FixedSizeListArray, Float64Array, StringArray, UInt32Array, UInt64Array,
+};
+use arrow::buffer::NullBuffer;
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::ipc::writer::FileWriter;
 use arrow::record_batch::RecordBatch;
@@ -17,6 +23,14 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use toml::Value;
+
+/// Pitch columns of in-plane runs, in output order.
+pub const PITCH_METRICS: [&str; 4] = [
+    "pitch_rate_rms_radps",
+    "pitch_rate_peak_radps",
+    "pitch_accel_rms_radps2",
+    "pitch_accel_peak_radps2",
+];
 
 /// Who computed the results, for the metadata.
 #[derive(Clone, Debug)]
@@ -66,6 +80,24 @@ pub fn schema(plan: &Plan, provenance: &Provenance) -> Result<Arc<Schema>> {
         fields.push(Field::new(name, DataType::Float64, true));
     }
     fields.push(Field::new("stop_contacts", DataType::UInt32, true));
+    if plan.model() == ModelKind::InPlane {
+        let n = plan.study.base.in_plane.station_positions_m.len() as i32;
+        for name in PITCH_METRICS {
+            fields.push(Field::new(name, DataType::Float64, true));
+        }
+        let list = |name: String, t: DataType| {
+            Field::new(
+                name,
+                DataType::FixedSizeList(Arc::new(Field::new("item", t, false)), n),
+                true,
+            )
+        };
+        fields.push(list("station_accel_rms_mps2".into(), DataType::Float64));
+        for name in FLOAT_METRICS.iter().skip(2) {
+            fields.push(list(format!("{name}_per_station"), DataType::Float64));
+        }
+        fields.push(list("stop_contacts_per_station".into(), DataType::UInt32));
+    }
     let base_json =
         serde_json::to_string(&plan.study.base).map_err(|e| Error::Run(e.to_string()))?;
     let metadata = HashMap::from([
@@ -89,7 +121,14 @@ pub fn schema(plan: &Plan, provenance: &Provenance) -> Result<Arc<Schema>> {
             "hydrogas.seed".to_string(),
             plan.study.info.seed.to_string(),
         ),
-        ("hydrogas.model".to_string(), "quarter-car".to_string()),
+        (
+            "hydrogas.model".to_string(),
+            match plan.model() {
+                ModelKind::QuarterCar => "quarter-car",
+                ModelKind::InPlane => "in-plane",
+            }
+            .to_string(),
+        ),
     ]);
     Ok(Arc::new(Schema::new(fields).with_metadata(metadata)))
 }
@@ -148,8 +187,73 @@ pub fn record_batch(
     cols.push(Arc::new(UInt32Array::from_iter(
         results.iter().map(|r| r.metrics.map(|m| m.stop_contacts)),
     )));
+    if plan.model() == ModelKind::InPlane {
+        in_plane_columns(plan, results, &mut cols)?;
+    }
     RecordBatch::try_new(schema.clone(), cols)
         .map_err(|e| Error::Run(format!("building the result table: {e}")))
+}
+
+/// The in-plane columns: pitch figures, then each station metric as a fixed-size list (one
+/// value per station, front first; the row's list is null unless its status is `ok`).
+fn in_plane_columns(plan: &Plan, results: &[RunResult], cols: &mut Vec<ArrayRef>) -> Result<()> {
+    let n = plan.study.base.in_plane.station_positions_m.len();
+    let seat = |f: fn(&SeatMetrics) -> f64| -> ArrayRef {
+        Arc::new(Float64Array::from_iter(
+            results
+                .iter()
+                .map(|r| r.in_plane.as_ref().map(|m| f(&m.seat))),
+        ))
+    };
+    cols.push(seat(|s| s.pitch_rate_rms_radps));
+    cols.push(seat(|s| s.pitch_rate_peak_radps));
+    cols.push(seat(|s| s.pitch_accel_rms_radps2));
+    cols.push(seat(|s| s.pitch_accel_peak_radps2));
+    let nulls = NullBuffer::from(
+        results
+            .iter()
+            .map(|r| r.in_plane.is_some())
+            .collect::<Vec<bool>>(),
+    );
+    let fail =
+        |e: arrow::error::ArrowError| Error::Run(format!("building per-station columns: {e}"));
+    let list = |values: ArrayRef, t: DataType| -> Result<ArrayRef> {
+        let item = Arc::new(Field::new("item", t, false));
+        Ok(Arc::new(
+            FixedSizeListArray::try_new(item, n as i32, values, Some(nulls.clone()))
+                .map_err(fail)?,
+        ))
+    };
+    let per_station = |f: &dyn Fn(&Metrics) -> f64| -> Result<ArrayRef> {
+        let values: Vec<f64> = results
+            .iter()
+            .flat_map(|r| match &r.in_plane {
+                Some(m) => m.stations.iter().map(f).collect::<Vec<f64>>(),
+                None => vec![0.0; n],
+            })
+            .collect();
+        list(Arc::new(Float64Array::from(values)), DataType::Float64)
+    };
+    cols.push(per_station(&|m| m.accel_rms_mps2)?);
+    for k in 2..FLOAT_METRICS.len() {
+        cols.push(per_station(&|m| m.floats()[k])?);
+    }
+    let contacts: Vec<u32> = results
+        .iter()
+        .flat_map(|r| match &r.in_plane {
+            Some(m) => m
+                .stations
+                .iter()
+                .map(|s| s.stop_contacts)
+                .collect::<Vec<u32>>(),
+            None => vec![0; n],
+        })
+        .collect();
+    cols.push(list(
+        Arc::new(UInt32Array::from(contacts)),
+        DataType::UInt32,
+    )?);
+    Ok(())
 }
 
 /// An Arrow IPC file being written under `NAME.partial`, renamed to `NAME` by [`finish`](Self::finish).

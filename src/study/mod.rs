@@ -6,7 +6,7 @@ pub mod spec;
 
 use crate::error::{Error, Result};
 use serde::Deserialize;
-use spec::{Control, Model, Simulation, StudyInfo, Suspension, Terrain, Vehicle};
+use spec::{Control, InPlane, Model, Simulation, StudyInfo, Suspension, Terrain, Vehicle};
 use std::path::{Path, PathBuf};
 
 /// The study file as written.
@@ -22,6 +22,8 @@ struct StudyFile {
     suspension: Suspension,
     #[serde(default)]
     control: Control,
+    #[serde(default)]
+    in_plane: InPlane,
     #[serde(default)]
     terrain: Terrain,
     #[serde(default)]
@@ -57,6 +59,7 @@ impl Study {
             vehicle: file.vehicle,
             suspension: file.suspension,
             control: file.control,
+            in_plane: file.in_plane,
             terrain: file.terrain,
         };
         let range = |e: spec::RangeError| Error::input(path, e.to_string());

@@ -1,7 +1,7 @@
 //! The plan of a study: designs × terrain cases × speeds, each run a fully resolved parameter
 //! set. A run's index fixes its design, terrain and speed, so shards and batches agree.
 
-use super::spec::{Model, Terrain};
+use super::spec::{Model, ModelKind, Terrain, G_MPS2};
 use super::Study;
 use crate::error::{Error, Result};
 use crate::model::characteristics::{linearise, Linearised};
@@ -66,6 +66,24 @@ pub struct Plan {
     pub designs: Vec<Design>,
     pub terrains: Vec<TerrainCase>,
     pub speeds_kmh: Vec<f64>,
+}
+
+/// The design's linearisation at static (its dt bound and static travel). In-plane designs
+/// need their own static solve; the unit they linearise carries a station's share of the hull.
+fn design_linearisation(
+    model: &Model,
+    kind: ModelKind,
+) -> std::result::Result<Linearised, crate::model::quarter_car::NoEquilibrium> {
+    match kind {
+        ModelKind::QuarterCar => linearise(model),
+        ModelKind::InPlane => {
+            let st = crate::model::in_plane::in_plane_static(model)?;
+            let units = crate::model::in_plane::UNITS_PER_STATION;
+            let mut unit = model.clone();
+            unit.vehicle.sprung_mass_kg = st.station_force_n[0] / units / G_MPS2;
+            linearise(&unit)
+        }
+    }
 }
 
 /// Sets `path` (dot-separated) in a serialised parameter tree. Every segment must already exist,
@@ -255,6 +273,19 @@ impl Plan {
                 design_axes.push(axis);
             }
         }
+        let model_kind = study.info.model;
+        if model_kind == ModelKind::InPlane {
+            let fixed = "in_plane.track_contact_length_m";
+            if design_axes.iter().any(|a| a.name == fixed)
+                || variant_overrides
+                    .iter()
+                    .any(|ov| ov.iter().any(|(k, _)| k == fixed))
+            {
+                return Err(bad(format!(
+                    "key `{fixed}`: the track-bridged profiles are shared by every design; expected it set once in [in_plane], not varied"
+                )));
+            }
+        }
         let has_variants = !variant_overrides.is_empty();
         let sizes: Vec<usize> = design_axes.iter().map(|a| a.values.len()).collect();
         let n_designs: usize = sizes.iter().product();
@@ -272,7 +303,7 @@ impl Plan {
             let model = resolve(&base, &ov).map_err(&bad)?;
             let state = match model.validate() {
                 Err(e) => DesignState::Invalid(e.to_string()),
-                Ok(()) => match linearise(&model) {
+                Ok(()) => match design_linearisation(&model, model_kind) {
                     Err(e) => DesignState::NoEquilibrium(e.0),
                     Ok(lin) => {
                         if model.simulation.dt_s > lin.max_stable_dt_s {
@@ -316,6 +347,11 @@ impl Plan {
             terrains,
             speeds_kmh,
         })
+    }
+
+    /// The vehicle model every run of the plan integrates.
+    pub fn model(&self) -> ModelKind {
+        self.study.info.model
     }
 
     pub fn runs(&self) -> u64 {

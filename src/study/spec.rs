@@ -11,6 +11,7 @@ pub const G_MPS2: f64 = 9.80665;
 #[serde(rename_all = "kebab-case")]
 pub enum ModelKind {
     QuarterCar,
+    InPlane,
 }
 
 /// `[study]`: identity of the study.
@@ -446,6 +447,46 @@ impl Default for Terrain {
     }
 }
 
+/// Most road-wheel stations per side the in-plane model carries (array size on CPU and GPU).
+pub const MAX_STATIONS: usize = 8;
+
+/// `[in_plane]`: the hull and its stations (DESIGN §3.4). Each station lumps the left and right
+/// units (twice the force, wheel mass and contact stiffness of `[vehicle]` and `[suspension]`,
+/// which describe one unit and one wheel). Wheel motion is taken as vertical (the arm's arc is
+/// neglected) and track tension is neglected; the track bridges the terrain over
+/// `track_contact_length_m` (a moving average of the profile).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InPlane {
+    /// Sprung (hull) mass, kg: 14 units × 4100 kg, the paper's quarter-car share.
+    pub hull_mass_kg: f64,
+    /// Pitch moment of inertia about the CG, kg m².
+    pub pitch_inertia_kgm2: f64,
+    /// Station positions from the CG, positive forward, front station first, m.
+    pub station_positions_m: Vec<f64>,
+    /// Driver's seat position from the CG, positive forward, m.
+    pub driver_position_m: f64,
+    /// Length over which the track averages the terrain (one track pitch), m; 0 disables it.
+    pub track_contact_length_m: f64,
+}
+
+impl Default for InPlane {
+    fn default() -> Self {
+        InPlane {
+            hull_mass_kg: 14.0 * 4100.0,
+            // A uniform hull 7 m long has a radius of gyration of 7/√12 = 2.0 m; mass is
+            // concentrated nearer the CG (engine, turret ring), so 1.8 m: 57 400 × 1.8².
+            pitch_inertia_kgm2: 14.0 * 4100.0 * 1.8 * 1.8,
+            // Seven stations 0.8 m apart, centred on the CG (a 4.8 m track contact length).
+            station_positions_m: vec![2.4, 1.6, 0.8, 0.0, -0.8, -1.6, -2.4],
+            // The driver sits forward, near the front road wheel.
+            driver_position_m: 2.6,
+            // One track pitch of a heavy tank track.
+            track_contact_length_m: 0.16,
+        }
+    }
+}
+
 /// The resolved parameters of one run: everything besides the speed. A design's `terrain` is
 /// replaced by the run's terrain case when terrain parameters are swept.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -455,6 +496,7 @@ pub struct Model {
     pub vehicle: Vehicle,
     pub suspension: Suspension,
     pub control: Control,
+    pub in_plane: InPlane,
     pub terrain: Terrain,
 }
 
@@ -732,6 +774,43 @@ impl Model {
             "time in s",
         );
         c.positive("control.pid.force_ref_n", p.force_ref_n, "force in N");
+        let ip = &self.in_plane;
+        c.positive("in_plane.hull_mass_kg", ip.hull_mass_kg, "mass in kg");
+        c.positive(
+            "in_plane.pitch_inertia_kgm2",
+            ip.pitch_inertia_kgm2,
+            "inertia in kg m²",
+        );
+        c.check(
+            "in_plane.driver_position_m",
+            ip.driver_position_m,
+            true,
+            "a position in m",
+        );
+        c.non_negative(
+            "in_plane.track_contact_length_m",
+            ip.track_contact_length_m,
+            "length in m",
+        );
+        let n = ip.station_positions_m.len();
+        c.check(
+            "in_plane.station_positions_m",
+            n as f64,
+            (1..=MAX_STATIONS).contains(&n),
+            &format!("1 to {MAX_STATIONS} stations"),
+        );
+        for (i, w) in ip.station_positions_m.windows(2).enumerate() {
+            c.check(
+                "in_plane.station_positions_m",
+                w[1],
+                w[1] < w[0],
+                &format!(
+                    "positions falling from the front (station {} behind station {})",
+                    i + 2,
+                    i + 1
+                ),
+            );
+        }
         match c.errors.into_iter().next() {
             Some(e) => Err(e),
             None => {

@@ -147,6 +147,30 @@ impl Terrain {
     }
 }
 
+impl<R: Real> Profile<R> {
+    /// The track's bridging: each sample replaced by the mean of the samples within
+    /// ±length/2 (a moving average over one contact length; the ends use the samples there are).
+    pub fn bridged(&self, length_m: f64) -> Profile<R> {
+        let half = (0.5 * length_m * self.cells_per_m.lane(0)).round() as usize;
+        if half == 0 {
+            return self.clone();
+        }
+        let z: Vec<f64> = self.z_m.iter().map(|v| v.lane(0)).collect();
+        let n = z.len();
+        let z_m = (0..n)
+            .map(|i| {
+                let (lo, hi) = (i.saturating_sub(half), (i + half).min(n - 1));
+                R::from_f64(z[lo..=hi].iter().sum::<f64>() / (hi - lo + 1) as f64)
+            })
+            .collect();
+        Profile {
+            spacing_m: self.spacing_m,
+            cells_per_m: self.cells_per_m,
+            z_m,
+        }
+    }
+}
+
 /// `shape(2π s/λ)` over `waves` periods starting at s = 0, flat (0) outside them.
 fn periodic(s: f64, wavelength_m: f64, waves: u32, shape: impl Fn(f64) -> f64) -> f64 {
     if s <= 0.0 || s >= wavelength_m * waves as f64 {
