@@ -425,20 +425,3 @@ fn in_plane_studies_run_with_per_station_columns() {
         std::fs::remove_file(&out).unwrap();
     }
 }
-
-#[test]
-fn in_plane_on_the_gpu_backend_is_refused_before_any_output() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = tmp(&dir, "ip.arrow");
-    let o = hydrogas(&[
-        "run",
-        &study("in_plane_bump.toml"),
-        "-o",
-        out.to_str().unwrap(),
-        "--backend",
-        "gpu",
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--backend cpu"));
-    assert!(!out.exists());
-}

@@ -30,13 +30,20 @@ fn plan(name: &str) -> Plan {
     Plan::new(Study::load(&path).unwrap()).unwrap()
 }
 
-const BUNDLED: [&str; 2] = ["paper_csky_sweep.toml", "passive_vs_semiactive.toml"];
+const BUNDLED: [&str; 4] = [
+    "paper_csky_sweep.toml",
+    "passive_vs_semiactive.toml",
+    "in_plane_sine.toml",
+    "in_plane_bump.toml",
+];
 
 /// Relative tolerance of continuous metrics: both engines evaluate the same f32 arithmetic, but
 /// a GPU compiler may fuse a multiply and an add or round a division differently in the last
 /// bit, and the switching control laws carry such differences through a run.
 const PARITY_RELATIVE: f64 = 1e-4;
 const PARITY_ABSOLUTE: f64 = 1e-6;
+const COUNT_RELATIVE: f64 = 1e-3;
+const STATION_COUNT_ABSOLUTE: f64 = 2e-3;
 
 /// Largest relative difference per metric; panics on any status difference or tolerance miss.
 fn compare(gpu: &[RunResult], cpu: &[RunResult]) -> Vec<(&'static str, f64)> {
@@ -47,18 +54,55 @@ fn compare(gpu: &[RunResult], cpu: &[RunResult]) -> Vec<(&'static str, f64)> {
         let (Some(gm), Some(cm)) = (g.metrics, c.metrics) else {
             continue;
         };
+        // In-plane runs: every station's own metrics and the pitch figures too.
+        if let (Some(gi), Some(ci)) = (&g.in_plane, &c.in_plane) {
+            // Station metrics are compared on the scale of the run: 1e-4 of the largest value
+            // over the stations (a nearly idle station's small numbers carry the same absolute
+            // error), and a station whose tyre or stop grazes its threshold for a while flips
+            // many samples on a last-bit difference, so counted fractions get 0.2 % of the run.
+            for (k, name) in FLOAT_METRICS.iter().enumerate() {
+                let scale = ci
+                    .stations
+                    .iter()
+                    .map(|m| m.floats()[k].abs())
+                    .fold(0.0, f64::max);
+                let counted = name.ends_with("_fraction") && *name != "sws_used_fraction";
+                for (st, (gs, cs)) in gi.stations.iter().zip(&ci.stations).enumerate() {
+                    let (a, b) = (gs.floats()[k], cs.floats()[k]);
+                    let d = (a - b).abs();
+                    let ok = d <= PARITY_ABSOLUTE
+                        || d <= PARITY_RELATIVE * scale
+                        || (counted && d <= STATION_COUNT_ABSOLUTE);
+                    assert!(ok, "run {i} station {} {name}: gpu {a} vs cpu {b}", st + 1);
+                }
+            }
+            let (gs, cs) = (gi.seat, ci.seat);
+            for (a, b) in [
+                (gs.pitch_rate_rms_radps, cs.pitch_rate_rms_radps),
+                (gs.pitch_rate_peak_radps, cs.pitch_rate_peak_radps),
+                (gs.pitch_accel_rms_radps2, cs.pitch_accel_rms_radps2),
+                (gs.pitch_accel_peak_radps2, cs.pitch_accel_peak_radps2),
+            ] {
+                assert!(
+                    (a - b).abs() <= PARITY_RELATIVE * b.abs() + PARITY_ABSOLUTE,
+                    "run {i} pitch: gpu {a} vs cpu {b}"
+                );
+            }
+        }
         assert_eq!(gm.stop_contacts, cm.stop_contacts, "run {i}: stop contacts");
         let samples = cm.samples as f64;
         for (k, (a, b)) in gm.floats().iter().zip(cm.floats()).enumerate() {
             let d = (a - b).abs();
             let rel = d / b.abs().max(1e-30);
-            // Sample-count fractions move in steps of 1/samples: one threshold crossing that
-            // lands on the other side of a sample instant changes them by one sample.
+            // Sample-count fractions move in steps of 1/samples: each threshold crossing that
+            // lands on the other side of a sample instant moves them by one sample, and a valve
+            // switching on and off crosses thousands of times; they are held to two samples or
+            // 1e-3 relative.
             let counted =
                 FLOAT_METRICS[k].ends_with("_fraction") && FLOAT_METRICS[k] != "sws_used_fraction";
             let ok = rel <= PARITY_RELATIVE
                 || d <= PARITY_ABSOLUTE
-                || (counted && d <= 2.0 / samples + 1e-12);
+                || (counted && (d <= 2.0 / samples + 1e-12 || rel <= COUNT_RELATIVE));
             assert!(
                 ok,
                 "run {i} {}: gpu {a} vs cpu {b} (relative {rel:.2e})",

@@ -90,3 +90,29 @@ fn quarter_car_shader_compiles_to_spirv() {
             .unwrap();
     assert!(words.len() > 1000);
 }
+
+#[test]
+fn in_plane_shader_validates_and_compiles_to_spirv() {
+    use hydrogas::engine::shaders::in_plane_shader;
+    use hydrogas::model::in_plane::{InPlaneParams, InPlaneRunState};
+    let module = validate(&in_plane_shader()).unwrap_or_else(|e| panic!("{e}"));
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .unwrap();
+    naga::back::spv::write_vec(&module, &info, &naga::back::spv::Options::default(), None).unwrap();
+    assert_eq!(
+        struct_size(&module, "InPlaneParams") as usize,
+        std::mem::size_of::<InPlaneParams<f32>>()
+    );
+    assert_eq!(
+        struct_size(&module, "InPlaneRunState") as usize,
+        std::mem::size_of::<InPlaneRunState<f32>>()
+    );
+    assert_eq!(
+        struct_size(&module, "RunSpec") as usize,
+        std::mem::size_of::<RunSpec>()
+    );
+}

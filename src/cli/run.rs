@@ -8,7 +8,6 @@ use hydrogas::engine::{Precision, RunResult, Status};
 use hydrogas::error::{Error, Result};
 use hydrogas::output::arrow::{record_batch, schema, ArrowFile, Provenance};
 use hydrogas::study::plan::Plan;
-use hydrogas::study::spec::ModelKind;
 use hydrogas::study::Study;
 use std::path::Path;
 use std::time::Instant;
@@ -29,19 +28,7 @@ pub fn run(
         });
     }
     let plan = Plan::new(Study::load(study_path)?)?;
-    let engine = if plan.model() == ModelKind::InPlane && backend != Backend::Cpu {
-        if backend == Backend::Gpu {
-            return Err(Error::Run(
-                "--backend gpu: the GPU engine runs the quarter-car only; run in-plane studies with `--backend cpu`".into(),
-            ));
-        }
-        if !quiet {
-            eprintln!("backend auto: in-plane studies run on the CPU engine");
-        }
-        Engine::Cpu
-    } else {
-        choose_engine(backend, precision, quiet)?
-    };
+    let engine = choose_engine(backend, precision, quiet)?;
     let pool = thread_pool(threads)?;
     let provenance = match &engine {
         Engine::Cpu => Provenance {

@@ -3,20 +3,28 @@
 //! chunk of steps, so no dispatch runs long; only the final states (the metric accumulators)
 //! are read back, and the CPU closes them with the same `Accumulator::finish`.
 
-use super::cpu::{run_result, Prepared};
+use super::cpu::{in_plane_result, run_result, Prepared};
 use super::RunResult;
+use crate::model::in_plane::{
+    in_plane_finish, in_plane_initial_state, InPlaneParams, InPlaneRunState,
+};
 use crate::model::quarter_car::{
     quarter_car_finish, quarter_car_initial_state, QuarterCarParams, RunState,
 };
 use crate::study::plan::{DesignState, Plan};
+use crate::study::spec::ModelKind;
 use std::ops::Range;
 use std::sync::{Arc, Mutex};
 use wgpu::util::DeviceExt;
 
 /// Invocations per workgroup (`@workgroup_size` of `quarter_car_main.wgsl`).
 pub const WORKGROUP_SIZE: u32 = 64;
-/// Run-steps one dispatch aims at; a dispatch advances each run by this over the batch size.
+/// Run-steps one dispatch aims at (in quarter-car steps); a dispatch advances each run by this
+/// over the batch size and the model's step cost.
 pub const RUN_STEPS_PER_DISPATCH: u64 = 1 << 24;
+/// The most quarter-car steps one invocation takes per dispatch: lavapipe was seen to end an
+/// invocation early, without an error, after about 4300 (an in-plane run of 610 steps).
+pub const MAX_STEPS_PER_INVOCATION: u64 = 2048;
 
 /// Why the GPU engine could not do its work.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -29,8 +37,6 @@ pub enum GpuError {
     DeviceLost(String),
     #[error("GPU error: {0}")]
     Other(String),
-    #[error("the GPU engine does not run this model yet: {0}")]
-    Unsupported(String),
 }
 
 /// One run as the shader sees it (`RunSpec` in `quarter_car_main.wgsl`).
@@ -133,12 +139,99 @@ impl TerrainBank {
     }
 }
 
-/// An adapter, its device and the compiled quarter-car pipeline.
+/// A model the GPU engine runs: its parameter and state layouts (shared with its shader) and how
+/// a run starts and ends.
+trait GpuModel {
+    type Params: bytemuck::Pod;
+    type State: bytemuck::Pod;
+    fn params(prepared: &Prepared<f32>, design_id: u64) -> Option<&Self::Params>;
+    fn initial(p: &Self::Params) -> Self::State;
+    fn result(
+        plan: &Plan,
+        design_id: u64,
+        p: Option<&Self::Params>,
+        state: &Self::State,
+        steps: u32,
+    ) -> RunResult;
+    /// (next step, diverged) of a state.
+    fn progress(state: &Self::State) -> (u32, bool);
+    /// Work of one step relative to the quarter-car's.
+    fn step_cost(plan: &Plan) -> u64;
+}
+
+struct QuarterCarGpu;
+struct InPlaneGpu;
+
+impl GpuModel for QuarterCarGpu {
+    type Params = QuarterCarParams<f32>;
+    type State = RunState<f32>;
+    fn params(prepared: &Prepared<f32>, design_id: u64) -> Option<&Self::Params> {
+        prepared.design(design_id)
+    }
+    fn initial(p: &Self::Params) -> Self::State {
+        quarter_car_initial_state(p)
+    }
+    fn result(
+        plan: &Plan,
+        design_id: u64,
+        p: Option<&Self::Params>,
+        state: &Self::State,
+        steps: u32,
+    ) -> RunResult {
+        run_result(
+            plan,
+            design_id,
+            p.map(|p| quarter_car_finish(p, state, 0)),
+            steps,
+        )
+    }
+    fn progress(state: &Self::State) -> (u32, bool) {
+        (state.step, state.diverged != 0)
+    }
+    fn step_cost(_: &Plan) -> u64 {
+        1
+    }
+}
+
+impl GpuModel for InPlaneGpu {
+    type Params = InPlaneParams<f32>;
+    type State = InPlaneRunState<f32>;
+    fn params(prepared: &Prepared<f32>, design_id: u64) -> Option<&Self::Params> {
+        prepared.in_plane_design(design_id)
+    }
+    fn initial(p: &Self::Params) -> Self::State {
+        in_plane_initial_state(p)
+    }
+    fn result(
+        plan: &Plan,
+        design_id: u64,
+        p: Option<&Self::Params>,
+        state: &Self::State,
+        steps: u32,
+    ) -> RunResult {
+        match p {
+            Some(p) => {
+                let (end, m) = in_plane_finish(p, state);
+                in_plane_result(end, m, steps)
+            }
+            None => run_result(plan, design_id, None, 0),
+        }
+    }
+    fn progress(state: &Self::State) -> (u32, bool) {
+        (state.step, state.diverged != 0)
+    }
+    fn step_cost(plan: &Plan) -> u64 {
+        1 + plan.study.base.in_plane.station_positions_m.len() as u64
+    }
+}
+
+/// An adapter, its device and the compiled pipelines (quarter-car and in-plane).
 pub struct GpuEngine {
     pub adapter: AdapterSummary,
     device: wgpu::Device,
     queue: wgpu::Queue,
-    pipeline: wgpu::ComputePipeline,
+    quarter_car: wgpu::ComputePipeline,
+    in_plane: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
     limits: wgpu::Limits,
     failure: Arc<Mutex<Option<GpuError>>>,
@@ -215,11 +308,6 @@ impl GpuEngine {
                 .expect("error slot")
                 .get_or_insert(GpuError::DeviceLost(format!("{reason:?}: {message}")));
         });
-        let source = super::shaders::quarter_car_shader();
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("quarter_car"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
         let uniform = wgpu::BindGroupLayoutEntry {
             binding: 4,
             visibility: wgpu::ShaderStages::COMPUTE,
@@ -231,7 +319,7 @@ impl GpuEngine {
             count: None,
         };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("quarter_car"),
+            label: Some("runs"),
             entries: &[
                 storage_entry(0, true),
                 storage_entry(1, true),
@@ -241,23 +329,32 @@ impl GpuEngine {
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("quarter_car"),
+            label: Some("runs"),
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("quarter_car"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let pipeline = |label: &str, source: String| {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(label),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let quarter_car = pipeline("quarter_car", super::shaders::quarter_car_shader());
+        let in_plane = pipeline("in_plane", super::shaders::in_plane_shader());
         let engine = GpuEngine {
             adapter: summary,
             device,
             queue,
-            pipeline,
+            quarter_car,
+            in_plane,
             layout,
             limits,
             failure,
@@ -274,11 +371,14 @@ impl GpuEngine {
         }
     }
 
-    /// Largest batch the adapter's limits allow: the state buffer within one storage binding,
-    /// and the dispatch within the workgroup grid (two dimensions).
+    /// Largest batch of quarter-car runs the adapter's limits allow: the state buffer within
+    /// one storage binding, and the dispatch within the workgroup grid (two dimensions).
     pub fn max_batch_runs(&self) -> u64 {
-        let per_run = std::mem::size_of::<RunState<f32>>() as u64;
-        let by_memory = self.limits.max_storage_buffer_binding_size / per_run;
+        self.max_batch_runs_for(std::mem::size_of::<RunState<f32>>() as u64)
+    }
+
+    fn max_batch_runs_for(&self, state_bytes: u64) -> u64 {
+        let by_memory = self.limits.max_storage_buffer_binding_size / state_bytes;
         let per_dim = self.limits.max_compute_workgroups_per_dimension as u64;
         let by_grid = per_dim * per_dim * WORKGROUP_SIZE as u64;
         by_memory
@@ -299,11 +399,23 @@ impl GpuEngine {
         prepared: &Prepared<f32>,
         runs: Range<u64>,
     ) -> Result<Vec<RunResult>, GpuError> {
-        if plan.model() != crate::study::spec::ModelKind::QuarterCar {
-            return Err(GpuError::Unsupported(
-                "in-plane; use `--backend cpu`".into(),
-            ));
+        match plan.model() {
+            ModelKind::QuarterCar => {
+                self.run_model::<QuarterCarGpu>(&self.quarter_car, plan, prepared, runs)
+            }
+            ModelKind::InPlane => {
+                self.run_model::<InPlaneGpu>(&self.in_plane, plan, prepared, runs)
+            }
         }
+    }
+
+    fn run_model<M: GpuModel>(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        plan: &Plan,
+        prepared: &Prepared<f32>,
+        runs: Range<u64>,
+    ) -> Result<Vec<RunResult>, GpuError> {
         let bank = TerrainBank::new(prepared);
         let bank_bytes = std::mem::size_of_val(bank.z_m.as_slice()) as u64;
         if bank_bytes > self.limits.max_storage_buffer_binding_size {
@@ -312,18 +424,20 @@ impl GpuEngine {
                 self.limits.max_storage_buffer_binding_size
             )));
         }
+        let batch = self.max_batch_runs_for(std::mem::size_of::<M::State>() as u64);
         let mut out = Vec::with_capacity((runs.end - runs.start) as usize);
         let mut first = runs.start;
         while first < runs.end {
-            let last = (first + self.max_batch_runs()).min(runs.end);
-            out.extend(self.run_batch(plan, prepared, &bank, first..last)?);
+            let last = (first + batch).min(runs.end);
+            out.extend(self.run_batch::<M>(pipeline, plan, prepared, &bank, first..last)?);
             first = last;
         }
         Ok(out)
     }
 
-    fn run_batch(
+    fn run_batch<M: GpuModel>(
         &self,
+        pipeline: &wgpu::ComputePipeline,
         plan: &Plan,
         prepared: &Prepared<f32>,
         bank: &TerrainBank,
@@ -332,10 +446,9 @@ impl GpuEngine {
         let n = (runs.end - runs.start) as usize;
         let first_design = plan.run_index(runs.start).design_id;
         let last_design = plan.run_index(runs.end - 1).design_id;
-        let designs: Vec<QuarterCarParams<f32>> = (first_design..=last_design)
+        let designs: Vec<M::Params> = (first_design..=last_design)
             .map(|d| {
-                prepared
-                    .design(d)
+                M::params(prepared, d)
                     .copied()
                     .unwrap_or_else(bytemuck::Zeroable::zeroed)
             })
@@ -347,13 +460,13 @@ impl GpuEngine {
             let ix = plan.run_index(id);
             let spec = match (
                 &plan.designs[ix.design_id as usize].state,
-                prepared.design(ix.design_id),
+                M::params(prepared, ix.design_id),
             ) {
                 (DesignState::Ready(model, _), Some(p)) => {
                     let terrain = &plan.terrains[ix.terrain_id as usize].terrain;
                     let speed_kmh = plan.speeds_kmh[ix.speed_index];
                     let dt_s = model.simulation.dt_s;
-                    states.push(quarter_car_initial_state(p));
+                    states.push(M::initial(p));
                     let (offset, len, cells_per_m) = bank.slices[ix.terrain_id as usize];
                     RunSpec {
                         design: (ix.design_id - first_design) as u32,
@@ -367,7 +480,7 @@ impl GpuEngine {
                     }
                 }
                 _ => {
-                    states.push(RunState::default());
+                    states.push(bytemuck::Zeroable::zeroed());
                     RunSpec::default()
                 }
             };
@@ -417,7 +530,9 @@ impl GpuEngine {
         } else {
             (per_dim, groups.div_ceil(per_dim))
         };
-        let chunk_steps = (RUN_STEPS_PER_DISPATCH / n as u64).clamp(16, 4096) as u32;
+        let cost = M::step_cost(plan);
+        let chunk_steps = (RUN_STEPS_PER_DISPATCH / (n as u64 * cost))
+            .clamp(1, (MAX_STEPS_PER_INVOCATION / cost).max(1)) as u32;
         let chunk = Chunk {
             runs: n as u32,
             steps: chunk_steps,
@@ -433,7 +548,7 @@ impl GpuEngine {
             return Err(GpuError::OutOfMemory(e.to_string()));
         }
         let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("quarter_car"),
+            label: Some("runs"),
             layout: &self.layout,
             entries: &[
                 entry(0, &designs_buf),
@@ -443,12 +558,11 @@ impl GpuEngine {
                 entry(4, &chunk_buf),
             ],
         });
-        let dispatches = max_steps.div_ceil(chunk_steps);
-        for _ in 0..dispatches {
+        for _ in 0..max_steps.div_ceil(chunk_steps) {
             let mut encoder = self.device.create_command_encoder(&Default::default());
             {
                 let mut pass = encoder.begin_compute_pass(&Default::default());
-                pass.set_pipeline(&self.pipeline);
+                pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &bind_group, &[]);
                 pass.dispatch_workgroups(gx, gy, 1);
             }
@@ -483,15 +597,34 @@ impl GpuEngine {
         let view = readback
             .get_mapped_range(..)
             .map_err(|e| GpuError::Other(e.to_string()))?;
-        let finals: &[RunState<f32>] = bytemuck::cast_slice(&view);
+        let finals: &[M::State] = bytemuck::cast_slice(&view);
+        // A run that neither reached its end nor diverged was cut short by the device: an error,
+        // never a silently shortened run.
+        if let Some((i, (step, spec))) = finals
+            .iter()
+            .zip(&specs)
+            .map(|(s, spec)| (M::progress(s), spec))
+            .enumerate()
+            .find(|(_, ((step, diverged), spec))| !diverged && *step < spec.steps)
+            .map(|(i, ((step, _), spec))| (i, (step, spec)))
+        {
+            return Err(GpuError::Other(format!(
+                "run {} stopped at step {step} of {} without diverging: the device cut a dispatch short",
+                runs.start + i as u64,
+                spec.steps
+            )));
+        }
         let results = runs
             .zip(finals.iter().zip(&specs))
             .map(|(id, (state, spec))| {
                 let design_id = plan.run_index(id).design_id;
-                let finished = prepared
-                    .design(design_id)
-                    .map(|p| quarter_car_finish(p, state, 0));
-                run_result(plan, design_id, finished, spec.steps)
+                M::result(
+                    plan,
+                    design_id,
+                    M::params(prepared, design_id),
+                    state,
+                    spec.steps,
+                )
             })
             .collect();
         drop(view);

@@ -19,12 +19,37 @@ pub const QUARTER_CAR_SOURCES: [(&str, &str); 7] = [
     ),
 ];
 
-/// The quarter-car compute shader: every module concatenated, each headed by its file name.
-pub fn quarter_car_shader() -> String {
-    QUARTER_CAR_SOURCES
+/// The in-plane engine's modules: the quarter-car's (whose unit, controller, metrics and RK4
+/// helpers it shares) with its own model and entry point in place of the quarter-car's entry.
+pub const IN_PLANE_SOURCES: [(&str, &str); 8] = [
+    QUARTER_CAR_SOURCES[0],
+    QUARTER_CAR_SOURCES[1],
+    QUARTER_CAR_SOURCES[2],
+    QUARTER_CAR_SOURCES[3],
+    QUARTER_CAR_SOURCES[4],
+    QUARTER_CAR_SOURCES[5],
+    ("in_plane.wgsl", include_str!("../../shaders/in_plane.wgsl")),
+    (
+        "in_plane_main.wgsl",
+        include_str!("../../shaders/in_plane_main.wgsl"),
+    ),
+];
+
+fn compose(sources: &[(&str, &str)]) -> String {
+    sources
         .iter()
         .map(|(name, src)| format!("// ---- {name}\n{src}\n"))
         .collect()
+}
+
+/// The quarter-car compute shader: every module concatenated, each headed by its file name.
+pub fn quarter_car_shader() -> String {
+    compose(&QUARTER_CAR_SOURCES)
+}
+
+/// The in-plane compute shader.
+pub fn in_plane_shader() -> String {
+    compose(&IN_PLANE_SOURCES)
 }
 
 /// Parses and validates a composed shader with naga (no GPU needed): the module, or the error

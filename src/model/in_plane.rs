@@ -520,24 +520,19 @@ pub struct InPlaneMetrics {
     pub stations: Vec<Metrics>,
 }
 
-/// Integrates one in-plane run from static equilibrium (see the quarter-car's
-/// [`crate::model::quarter_car::quarter_car_advance`] for the step's order), calling
-/// `observe(step, state, outputs)` at each step start.
-pub fn simulate_in_plane<R: Scalar>(
-    p: &InPlaneParams<R>,
-    road: &Road<R>,
-    dt_s: R,
-    steps: u32,
-    metrics_from_step: u32,
-    mut observe: impl FnMut(u32, &InPlaneState<R>, &InPlaneOutputs<R>),
-) -> (RunEnd, InPlaneMetrics) {
-    let n = p.stations as usize;
+// SAFETY: `#[repr(C)]`, 4-byte fields only (f32 and u32, nested and in arrays): no padding.
+unsafe impl bytemuck::Zeroable for InPlaneRunState<f32> {}
+unsafe impl bytemuck::Pod for InPlaneRunState<f32> {}
+
+/// The state an in-plane run starts from: static equilibrium, valves at u_passive (u_ff for
+/// the PID valve).
+pub fn in_plane_initial_state<R: Real>(p: &InPlaneParams<R>) -> InPlaneRunState<R> {
     let valve0 = if p.valve_is_state != 0 {
         p.control.u_ff
     } else {
         p.control.u_passive
     };
-    let mut run = InPlaneRunState::<R> {
+    InPlaneRunState {
         x: InPlaneState {
             valve_opening: [valve0; MAX_STATIONS],
             ..Default::default()
@@ -547,9 +542,24 @@ pub fn simulate_in_plane<R: Scalar>(
             ..Default::default()
         }; MAX_STATIONS],
         ..Default::default()
-    };
-    let mut end = RunEnd::Ok;
-    for step in 0..steps {
+    }
+}
+
+/// Advances an in-plane run to `step_end` (or until it diverges), in the quarter-car's order
+/// per step: every station's controller, the RK4 step, the metrics samples from
+/// `metrics_from_step` on, and `observe(step, state, outputs)` for traces.
+pub fn in_plane_advance<R: Scalar>(
+    p: &InPlaneParams<R>,
+    road: &Road<R>,
+    dt_s: R,
+    run: &mut InPlaneRunState<R>,
+    step_end: u32,
+    metrics_from_step: u32,
+    mut observe: impl FnMut(u32, &InPlaneState<R>, &InPlaneOutputs<R>),
+) {
+    let n = p.stations as usize;
+    while run.step < step_end && run.diverged == 0 {
+        let step = run.step;
         let x = run.x;
         let mut x_step = x;
         let mut cmd = [R::ZERO; MAX_STATIONS];
@@ -602,23 +612,37 @@ pub fn simulate_in_plane<R: Scalar>(
         for i in 0..n {
             run.hull_accel_mps2[i] = out.station[i].hull_accel_mps2;
         }
-        let finite = next.hull_z_m.is_finite()
+        let mut finite = next.hull_z_m.is_finite()
             && next.hull_v_mps.is_finite()
             && next.pitch_rad.is_finite()
-            && next.pitch_rate_radps.is_finite()
-            && (0..n).all(|i| {
-                next.wheel_z_m[i].is_finite()
-                    && next.wheel_v_mps[i].is_finite()
-                    && next.valve_opening[i].is_finite()
-            });
-        if !finite {
-            end = RunEnd::Diverged(step);
-            break;
+            && next.pitch_rate_radps.is_finite();
+        for i in 0..n {
+            finite = finite
+                && next.wheel_z_m[i].is_finite()
+                && next.wheel_v_mps[i].is_finite()
+                && next.valve_opening[i].is_finite();
         }
-        run.x = next;
+        if finite {
+            run.x = next;
+            run.step = step + 1;
+        } else {
+            run.diverged = 1;
+        }
     }
+}
+
+/// How a finished in-plane run state ended, and its metrics.
+pub fn in_plane_finish<R: Scalar>(
+    p: &InPlaneParams<R>,
+    run: &InPlaneRunState<R>,
+) -> (RunEnd, InPlaneMetrics) {
+    let end = if run.diverged != 0 {
+        RunEnd::Diverged(run.step)
+    } else {
+        RunEnd::Ok
+    };
     let travel_max_m = p.hsu.travel_max_m.lane(0);
-    let stations = (0..n)
+    let stations = (0..p.stations as usize)
         .map(|i| {
             run.station[i].finish(
                 0,
@@ -635,6 +659,21 @@ pub fn simulate_in_plane<R: Scalar>(
             stations,
         },
     )
+}
+
+/// Integrates one in-plane run from static equilibrium for `steps` steps (see
+/// [`in_plane_advance`]).
+pub fn simulate_in_plane<R: Scalar>(
+    p: &InPlaneParams<R>,
+    road: &Road<R>,
+    dt_s: R,
+    steps: u32,
+    metrics_from_step: u32,
+    observe: impl FnMut(u32, &InPlaneState<R>, &InPlaneOutputs<R>),
+) -> (RunEnd, InPlaneMetrics) {
+    let mut run = in_plane_initial_state(p);
+    in_plane_advance(p, road, dt_s, &mut run, steps, metrics_from_step, observe);
+    in_plane_finish(p, &run)
 }
 
 /// Natural frequencies (Hz) and mode shapes of the in-plane vehicle linearised at static, from
