@@ -237,6 +237,25 @@ pub fn characteristics(study_path: &Path, output: &Path) -> Result<()> {
         format!("{:.2e} s", lin.max_stable_dt_s),
         "",
     );
+    if study.info.model == hydrogas::study::spec::ModelKind::InPlane {
+        let (bounce, pitch) =
+            hydrogas::model::in_plane::bounce_pitch_frequencies_hz(m).map_err(|e| {
+                Error::input(
+                    study_path,
+                    format!("no static equilibrium of the vehicle: {}", e.0),
+                )
+            })?;
+        row(
+            "vehicle bounce frequency",
+            format!("{bounce:.3} Hz"),
+            "linearised in-plane model",
+        );
+        row(
+            "vehicle pitch frequency",
+            format!("{pitch:.3} Hz"),
+            "linearised in-plane model",
+        );
+    }
     println!("curves -> {}", output.display());
     Ok(())
 }
