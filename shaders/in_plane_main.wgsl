@@ -1,21 +1,6 @@
 // Entry point of the in-plane engine: one invocation per run, a chunk of steps per dispatch,
 // the state in `states` between dispatches (as quarter_car_main.wgsl).
 
-struct RunSpec {
-    design: u32,
-    road: Road,
-    dt_s: f32,
-    steps: u32,
-    metrics_from_step: u32,
-}
-
-struct Chunk {
-    runs: u32,
-    steps: u32,
-    row_width: u32,
-    one: f32,
-}
-
 @group(0) @binding(0) var<storage, read> designs: array<InPlaneParams>;
 @group(0) @binding(1) var<storage, read> run_specs: array<RunSpec>;
 @group(0) @binding(2) var<storage, read> terrain_bank: array<f32>;

@@ -2,21 +2,6 @@
 // `chunk.steps` steps per dispatch (short dispatches keep GPU watchdogs quiet); the state stays
 // in `states` between dispatches. Twin of the loop in src/engine/cpu.rs `run_one`.
 
-struct RunSpec {
-    design: u32,
-    road: Road,
-    dt_s: f32,
-    steps: u32,
-    metrics_from_step: u32,
-}
-
-struct Chunk {
-    runs: u32,
-    steps: u32,
-    row_width: u32,
-    one: f32,
-}
-
 @group(0) @binding(0) var<storage, read> designs: array<QuarterCarParams>;
 @group(0) @binding(1) var<storage, read> run_specs: array<RunSpec>;
 @group(0) @binding(2) var<storage, read> terrain_bank: array<f32>;

@@ -3,7 +3,7 @@
 //! one Rust module function by function.
 
 /// (file name, source) of each shader module, in the order they are concatenated.
-pub const QUARTER_CAR_SOURCES: [(&str, &str); 7] = [
+pub const QUARTER_CAR_SOURCES: [(&str, &str); 8] = [
     ("real.wgsl", include_str!("../../shaders/real.wgsl")),
     ("hsu.wgsl", include_str!("../../shaders/hsu.wgsl")),
     ("control.wgsl", include_str!("../../shaders/control.wgsl")),
@@ -13,6 +13,7 @@ pub const QUARTER_CAR_SOURCES: [(&str, &str); 7] = [
         "quarter_car.wgsl",
         include_str!("../../shaders/quarter_car.wgsl"),
     ),
+    ("runs.wgsl", include_str!("../../shaders/runs.wgsl")),
     (
         "quarter_car_main.wgsl",
         include_str!("../../shaders/quarter_car_main.wgsl"),
@@ -21,13 +22,14 @@ pub const QUARTER_CAR_SOURCES: [(&str, &str); 7] = [
 
 /// The in-plane engine's modules: the quarter-car's (whose unit, controller, metrics and RK4
 /// helpers it shares) with its own model and entry point in place of the quarter-car's entry.
-pub const IN_PLANE_SOURCES: [(&str, &str); 8] = [
+pub const IN_PLANE_SOURCES: [(&str, &str); 9] = [
     QUARTER_CAR_SOURCES[0],
     QUARTER_CAR_SOURCES[1],
     QUARTER_CAR_SOURCES[2],
     QUARTER_CAR_SOURCES[3],
     QUARTER_CAR_SOURCES[4],
     QUARTER_CAR_SOURCES[5],
+    QUARTER_CAR_SOURCES[6],
     ("in_plane.wgsl", include_str!("../../shaders/in_plane.wgsl")),
     (
         "in_plane_main.wgsl",

@@ -70,6 +70,21 @@ impl<R: Real> ControlParams<R> {
     }
 }
 
+/// 1 when the valve opening is an integrated state: the PID valve's first-order lag (a passive
+/// unit's valve stays put whatever the actuator).
+pub fn valve_is_state(c: &Control) -> u32 {
+    (c.actuator == Actuator::PidValve && c.law != Law::Passive) as u32
+}
+
+/// The valve opening a run starts from: u_ff for the PID valve, u_passive otherwise.
+pub fn initial_valve_opening<R: Real>(c: &ControlParams<R>, valve_is_state: u32) -> R {
+    if valve_is_state != 0 {
+        c.u_ff
+    } else {
+        c.u_passive
+    }
+}
+
 /// Sky-hook coefficient: Csky v_s / v_rel where v_s v_rel > 0 (the force −Csky v_s is
 /// dissipative there), else 0 (Karnopp 1974).
 #[inline(always)]

@@ -9,11 +9,13 @@
 //! track tension is neglected. The driver's seat at a_d sees z̈ + a_d θ̈.
 
 use crate::metrics::{Accumulator, Metrics, Sample};
-use crate::model::control::{control_update, ControlParams, ControllerState};
+use crate::model::control::{
+    control_update, initial_valve_opening, valve_is_state, ControlParams, ControllerState,
+};
 use crate::model::hsu::{kinematics, spring_force_n, unit_force, HsuParams};
 use crate::model::quarter_car::{NoEquilibrium, Road, RunEnd};
 use crate::real::{Count, KahanSum, Mask, Real, Scalar};
-use crate::study::spec::{Actuator, Law, Model, G_MPS2, MAX_STATIONS};
+use crate::study::spec::{Model, G_MPS2, MAX_STATIONS};
 
 /// Units per station (left and right, lumped).
 pub const UNITS_PER_STATION: f64 = 2.0;
@@ -179,8 +181,7 @@ impl<R: Real> InPlaneParams<R> {
             hsu: HsuParams::new(&m.suspension),
             control: ControlParams::new(&m.control, m.simulation.dt_s),
             stations: n as u32,
-            valve_is_state: (m.control.actuator == Actuator::PidValve
-                && m.control.law != Law::Passive) as u32,
+            valve_is_state: valve_is_state(&m.control),
             hull_mass_kg: f(ip.hull_mass_kg),
             inv_hull_mass_per_kg: f(1.0 / ip.hull_mass_kg),
             inv_pitch_inertia_per_kgm2: f(1.0 / ip.pitch_inertia_kgm2),
@@ -527,11 +528,7 @@ unsafe impl bytemuck::Pod for InPlaneRunState<f32> {}
 /// The state an in-plane run starts from: static equilibrium, valves at u_passive (u_ff for
 /// the PID valve).
 pub fn in_plane_initial_state<R: Real>(p: &InPlaneParams<R>) -> InPlaneRunState<R> {
-    let valve0 = if p.valve_is_state != 0 {
-        p.control.u_ff
-    } else {
-        p.control.u_passive
-    };
+    let valve0 = initial_valve_opening(&p.control, p.valve_is_state);
     InPlaneRunState {
         x: InPlaneState {
             valve_opening: [valve0; MAX_STATIONS],

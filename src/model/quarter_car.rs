@@ -5,10 +5,12 @@
 //! F_c = max(0, k_t (z_r − z_u + d_t) + c_t (ż_r − ż_u)), δ = δ_static + z_u − z_s.
 
 use crate::metrics::{Accumulator, Metrics, Sample};
-use crate::model::control::{control_update, ControlParams, ControllerState};
+use crate::model::control::{
+    control_update, initial_valve_opening, valve_is_state, ControlParams, ControllerState,
+};
 use crate::model::hsu::{kinematics, spring_force_n, unit_force, HsuParams};
 use crate::real::{Count, F32x8, Mask, Real, Scalar, LANES};
-use crate::study::spec::{Actuator, Model, G_MPS2};
+use crate::study::spec::{Model, G_MPS2};
 use crate::terrain::terrain_sample;
 
 /// Quarter-car parameters in the engine's precision, laid out as the shaders' `QuarterCarParams`.
@@ -104,9 +106,7 @@ impl<R: Real> QuarterCarParams<R> {
             static_contact_deflection_m: f((m.vehicle.sprung_mass_kg + m.vehicle.unsprung_mass_kg)
                 * G_MPS2
                 / m.vehicle.contact_stiffness_n_per_m),
-            valve_is_state: (m.control.actuator == Actuator::PidValve
-                && m.control.law != crate::study::spec::Law::Passive)
-                as u32,
+            valve_is_state: valve_is_state(&m.control),
         })
     }
 
@@ -385,11 +385,7 @@ unsafe impl bytemuck::Pod for RunState<f32> {}
 
 /// The state a run starts from: static equilibrium, valve at u_passive (u_ff for the PID valve).
 pub fn quarter_car_initial_state<R: Real>(p: &QuarterCarParams<R>) -> RunState<R> {
-    let valve_opening = if p.valve_is_state != 0 {
-        p.control.u_ff
-    } else {
-        p.control.u_passive
-    };
+    let valve_opening = initial_valve_opening(&p.control, p.valve_is_state);
     RunState {
         x: QuarterCarState {
             valve_opening,

@@ -1,0 +1,18 @@
+// What the entry points share: a run's description and the dispatch's chunk (twins of
+// `RunSpec` and `Chunk` in src/engine/gpu.rs).
+
+struct RunSpec {
+    design: u32,
+    road: Road,
+    dt_s: f32,
+    steps: u32,
+    metrics_from_step: u32,
+}
+
+struct Chunk {
+    runs: u32,
+    steps: u32,
+    row_width: u32,
+    // 1.0, copied into `opaque_one` (real.wgsl).
+    one: f32,
+}
