@@ -179,3 +179,57 @@ fn compensated_sums_survive_the_gpu_compiler() {
         }
     }
 }
+
+/// A plan whose terrain bank cannot fit the adapter's storage binding: the GPU must refuse it
+/// with an out-of-memory error, and under `--backend auto` the batch must come back from the CPU.
+fn oversized_bank_plan(limit_bytes: u64) -> Plan {
+    // One flat course longer than the binding holds at 0.02 m spacing; two steps per run.
+    let length_m = (limit_bytes / 4 + 1000) as f64 * 0.02;
+    let text = format!(
+        "[study]\nname = \"big\"\n[simulation]\nduration_s = 0.001\n[terrain]\nkind = \"flat\"\nlength_m = {length_m}\n[sweep]\nspeed_kmh = [20, 40]\n"
+    );
+    Plan::new(Study::parse(Path::new("big.toml"), text).unwrap()).unwrap()
+}
+
+#[test]
+fn a_failed_gpu_batch_is_an_error_or_under_auto_a_cpu_batch() {
+    use hydrogas::engine::{run_batch, Engine};
+    let Some(gpu) = engine() else { return };
+    let limit = hydrogas::engine::gpu::adapters()
+        .iter()
+        .find(|a| a.label() == gpu.adapter.label())
+        .map(|a| a.max_storage_buffer_binding_size)
+        .unwrap();
+    if limit > 1 << 28 {
+        eprintln!("skipping: the adapter binds {limit} B, too much terrain to build for this test");
+        return;
+    }
+    let plan = oversized_bank_plan(limit);
+    let prepared = Prepared::<f32>::new(&plan);
+    let e = gpu.run_range(&plan, &prepared, 0..plan.runs()).unwrap_err();
+    assert!(e.to_string().contains("storage binding limit"), "{e}");
+    let strict = Engine::Gpu(Box::new(gpu), false);
+    assert!(run_batch(
+        &plan,
+        &strict,
+        &prepared,
+        Some(&prepared),
+        0..plan.runs(),
+        true
+    )
+    .is_err());
+    let Engine::Gpu(gpu, _) = strict else {
+        unreachable!()
+    };
+    let auto = Engine::Gpu(gpu, true);
+    let fell_back = run_batch(
+        &plan,
+        &auto,
+        &prepared,
+        Some(&prepared),
+        0..plan.runs(),
+        true,
+    )
+    .unwrap();
+    assert_eq!(fell_back, run_range(&plan, &prepared, 0..plan.runs()));
+}

@@ -2,9 +2,10 @@
 
 use super::{thread_pool, Backend};
 use hydrogas::engine::cpu::CpuPrecision;
-use hydrogas::engine::cpu::{run_range, Prepared};
+use hydrogas::engine::cpu::Prepared;
 use hydrogas::engine::gpu::GpuEngine;
-use hydrogas::engine::{Precision, RunResult, Status};
+use hydrogas::engine::{run_batch, Engine};
+use hydrogas::engine::{Precision, Status};
 use hydrogas::error::{Error, Result};
 use hydrogas::output::arrow::{record_batch, schema, ArrowFile, Provenance};
 use hydrogas::study::plan::Plan;
@@ -82,12 +83,6 @@ pub fn run(
     Ok(())
 }
 
-/// The engine a run uses; a GPU chosen by `auto` may hand a failed batch to the CPU.
-pub enum Engine {
-    Cpu,
-    Gpu(Box<GpuEngine>, bool),
-}
-
 /// `cpu`: the CPU engine. `gpu`: any adapter, software included; none is exit 1. `auto`: a
 /// hardware adapter if there is one, else the CPU engine, saying which.
 pub fn choose_engine(backend: Backend, precision: Precision, quiet: bool) -> Result<Engine> {
@@ -135,33 +130,6 @@ pub fn choose_engine(backend: Backend, precision: Precision, quiet: bool) -> Res
 pub struct Summary {
     pub statuses: [(Status, u64); 4],
     pub run_steps: u64,
-}
-
-/// Runs one batch on the chosen engine; under `auto` a GPU failure reruns the batch on the CPU.
-pub fn run_batch<R: CpuPrecision>(
-    plan: &Plan,
-    engine: &Engine,
-    prepared: &Prepared<R>,
-    prepared_f32: Option<&Prepared<f32>>,
-    runs: std::ops::Range<u64>,
-    quiet: bool,
-) -> Result<Vec<RunResult>> {
-    match (engine, prepared_f32) {
-        (Engine::Gpu(g, fallback), Some(p32)) => match g.run_range(plan, p32, runs.clone()) {
-            Ok(r) => Ok(r),
-            Err(e) if *fallback => {
-                if !quiet {
-                    eprintln!(
-                        "warning: {e}; runs {}..{} rerun on the CPU engine",
-                        runs.start, runs.end
-                    );
-                }
-                Ok(run_range(plan, prepared, runs))
-            }
-            Err(e) => Err(Error::Run(format!("{} : {e}", g.adapter.label()))),
-        },
-        _ => Ok(run_range(plan, prepared, runs)),
-    }
 }
 
 fn write_all<R: CpuPrecision>(

@@ -53,3 +53,41 @@ impl Precision {
         }
     }
 }
+
+/// The engine a run uses; a GPU chosen by `--backend auto` hands a failed batch to the CPU
+/// (`true`), one chosen by `--backend gpu` fails the run (`false`).
+pub enum Engine {
+    Cpu,
+    Gpu(Box<gpu::GpuEngine>, bool),
+}
+
+/// Runs one batch on the chosen engine. Under `auto` a GPU failure (device lost, out of memory,
+/// a run cut short) reruns the batch on the CPU engine with a warning on stderr.
+pub fn run_batch<R: cpu::CpuPrecision>(
+    plan: &crate::study::plan::Plan,
+    engine: &Engine,
+    prepared: &cpu::Prepared<R>,
+    prepared_f32: Option<&cpu::Prepared<f32>>,
+    runs: std::ops::Range<u64>,
+    quiet: bool,
+) -> crate::error::Result<Vec<RunResult>> {
+    match (engine, prepared_f32) {
+        (Engine::Gpu(g, fallback), Some(p32)) => match g.run_range(plan, p32, runs.clone()) {
+            Ok(r) => Ok(r),
+            Err(e) if *fallback => {
+                if !quiet {
+                    eprintln!(
+                        "warning: {e}; runs {}..{} rerun on the CPU engine",
+                        runs.start, runs.end
+                    );
+                }
+                Ok(cpu::run_range(plan, prepared, runs))
+            }
+            Err(e) => Err(crate::error::Error::Run(format!(
+                "{}: {e}",
+                g.adapter.label()
+            ))),
+        },
+        _ => Ok(cpu::run_range(plan, prepared, runs)),
+    }
+}
