@@ -299,7 +299,7 @@ fn check_prints_the_plan() {
     let out = hydrogas(&["check", &study("paper_csky_sweep.toml")]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    for needle in ["runs       186", "run-steps", "MiB", "estimate"] {
+    for needle in ["runs       186", "run-steps", "KiB of results", "estimate"] {
         assert!(text.contains(needle), "missing {needle}: {text}");
     }
 }

@@ -15,7 +15,16 @@ pub fn check(study_path: &Path, precision: Precision, threads: Option<usize>) ->
     let pool = thread_pool(threads)?;
     let info = &plan.study.info;
     println!("study      {} ({})", info.name, study_path.display());
-    println!("model      quarter-car, seed {}", info.seed);
+    let model = match info.model {
+        hydrogas::study::spec::ModelKind::QuarterCar => "quarter-car".to_string(),
+        hydrogas::study::spec::ModelKind::InPlane => {
+            format!(
+                "in-plane, {} stations per side",
+                plan.study.base.in_plane.station_positions_m.len()
+            )
+        }
+    };
+    println!("model      {model}, seed {}", info.seed);
     let names = |axes: &[hydrogas::study::plan::Axis]| -> String {
         axes.iter()
             .map(|a| format!("{} ×{}", a.name, a.values.len()))
@@ -72,12 +81,28 @@ pub fn check(study_path: &Path, precision: Precision, threads: Option<usize>) ->
     if total_steps > 0 {
         println!("steps      {total_steps} run-steps ({min_steps}–{max_steps} per run)");
     }
-    let columns = 8 + plan.design_axes.len() + plan.terrain_axes.len() + FLOAT_METRICS.len();
-    println!(
-        "memory     {:.1} MiB of results ({} columns × 8 B per run); per-run state does not grow with steps",
-        (plan.runs() as f64 * columns as f64 * 8.0) / (1 << 20) as f64,
-        columns
-    );
+    let stations = match info.model {
+        hydrogas::study::spec::ModelKind::QuarterCar => 0,
+        hydrogas::study::spec::ModelKind::InPlane => {
+            plan.study.base.in_plane.station_positions_m.len()
+        }
+    };
+    // Per row: ids, axes, speed, status, static travel, steps, the metrics, and for in-plane
+    // runs the pitch figures and one value per station of every station metric.
+    let row_bytes = 8
+        * (8 + plan.design_axes.len() + plan.terrain_axes.len() + FLOAT_METRICS.len())
+        + if stations > 0 {
+            8 * 4 + 8 * stations * (FLOAT_METRICS.len() - 1) + 4 * stations
+        } else {
+            0
+        };
+    let bytes = plan.runs() as f64 * row_bytes as f64;
+    let size = if bytes < (1 << 20) as f64 {
+        format!("{:.1} KiB", bytes / 1024.0)
+    } else {
+        format!("{:.1} MiB", bytes / (1 << 20) as f64)
+    };
+    println!("memory     {size} of results ({row_bytes} B per run); per-run state does not grow with steps");
     if total_steps > 0 {
         let sample = plan.runs().min(256);
         let rate = pool.install(|| match precision {
