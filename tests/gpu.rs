@@ -30,9 +30,10 @@ fn plan(name: &str) -> Plan {
     Plan::new(Study::load(&path).unwrap()).unwrap()
 }
 
-const BUNDLED: [&str; 4] = [
+const BUNDLED: [&str; 5] = [
     "paper_csky_sweep.toml",
     "passive_vs_semiactive.toml",
+    "iso8608_classes.toml",
     "in_plane_sine.toml",
     "in_plane_bump.toml",
 ];

@@ -170,7 +170,7 @@ fn stations_follow_the_front_one_by_their_wheelbase_delay() {
     };
     let p = InPlaneParams::<f64>::new(&m).unwrap();
     let spacing = 0.02;
-    let prof = m.terrain.profile::<f64>(spacing);
+    let prof = m.terrain.profile::<f64>(spacing, 0);
     let speed = 20.0 / 3.6;
     let dt = 5e-4;
     let road = Road {
@@ -213,7 +213,7 @@ fn one_station_reduces_to_the_quarter_car() {
         m.in_plane.hull_mass_kg = 2.0 * m.vehicle.sprung_mass_kg;
         m.in_plane.track_contact_length_m = 0.0;
         let spacing = 0.02;
-        let prof = m.terrain.profile::<f64>(spacing);
+        let prof = m.terrain.profile::<f64>(spacing, 0);
         let speed = 30.0 / 3.6;
         let road = Road {
             z_m: &prof.z_m,

@@ -30,7 +30,11 @@ fn assert_lanes_equal_scalar(plan: &Plan) {
 
 #[test]
 fn lanes_equal_scalar_on_the_bundled_studies() {
-    for name in ["paper_csky_sweep.toml", "passive_vs_semiactive.toml"] {
+    for name in [
+        "paper_csky_sweep.toml",
+        "passive_vs_semiactive.toml",
+        "iso8608_classes.toml",
+    ] {
         assert_lanes_equal_scalar(&bundled(name));
     }
 }

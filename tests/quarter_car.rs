@@ -23,7 +23,7 @@ fn vehicle_stays_at_rest_on_a_flat_road() {
         ..Default::default()
     };
     let p = QuarterCarParams::<f64>::new(&m).unwrap();
-    let prof = m.terrain.profile::<f64>(0.02);
+    let prof = m.terrain.profile::<f64>(0.02, 0);
     let (end, metrics) = simulate_quarter_car(
         &p,
         &Road {
@@ -115,7 +115,7 @@ fn linear_limit_matches_analytic_transmissibility() {
         };
         let p = QuarterCarParams::<f64>::new(&m).unwrap();
         let spacing = 0.02;
-        let prof = m.terrain.profile::<f64>(spacing);
+        let prof = m.terrain.profile::<f64>(spacing, 0);
         let speed = f_hz * wavelength_m;
         let dt = 5e-4;
         let period_steps = (1.0 / (f_hz * dt)).round() as u32;

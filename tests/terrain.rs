@@ -82,7 +82,7 @@ fn stored_profile_interpolates_within_its_second_order_error() {
         lead_in_m: 0.0,
         lead_out_m: 1.0,
     };
-    let p = t.profile::<f64>(h);
+    let p = t.profile::<f64>(h, 0);
     let k = 2.0 * PI / lambda;
     for i in 0..1000 {
         let x = 0.01 + 11.9 * i as f64 / 1000.0;

@@ -8,7 +8,7 @@ use crate::model::quarter_car::{simulate_quarter_car, QuarterCarParams, Road, Ru
 use crate::real::Scalar;
 use crate::study::plan::{DesignState, Plan};
 use crate::study::spec::ModelKind;
-use crate::terrain::Profile;
+use crate::terrain::{realisation_seed, Profile};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -50,8 +50,11 @@ impl<R: Scalar> Prepared<R> {
         let profiles = plan
             .terrains
             .iter()
-            .map(|t| {
-                let p = t.terrain.profile(spacing_m);
+            .enumerate()
+            .map(|(id, t)| {
+                let p = t
+                    .terrain
+                    .profile(spacing_m, realisation_seed(plan.study.info.seed, id as u64));
                 if in_plane {
                     p.bridged(base.in_plane.track_contact_length_m)
                 } else {

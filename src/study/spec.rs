@@ -416,6 +416,34 @@ pub enum Terrain {
         #[serde(default = "lead_out")]
         lead_out_m: f64,
     },
+    /// An ISO 8608 random profile `length_m` long: G_d(n) = G_d(n0) (n/n0)^−w with n0 = 0.1
+    /// cycles/m over [n_min, n_max], synthesised by inverse real FFT with uniform random phases
+    /// seeded from (study seed, terrain case). `class` "A"–"H" takes the class-mean G_d(n0) of
+    /// ISO 8608:2016 (A 16e-6 m³, ×4 per class to H 262 144e-6 m³); `gd_n0_m3` gives a custom one.
+    /// The profile fades in and out over `fade_m` (raised cosine) to meet the flat lead-in/out.
+    /// Sweep `realisation` (an index, unused otherwise) for several realisations of one spectrum:
+    /// each terrain case draws its own phases.
+    Iso8608 {
+        #[serde(default)]
+        realisation: u32,
+        #[serde(default)]
+        class: Option<String>,
+        #[serde(default)]
+        gd_n0_m3: Option<f64>,
+        #[serde(default = "waviness")]
+        waviness: f64,
+        #[serde(default = "n_min")]
+        n_min_cycles_per_m: f64,
+        #[serde(default = "n_max")]
+        n_max_cycles_per_m: f64,
+        length_m: f64,
+        #[serde(default = "fade")]
+        fade_m: f64,
+        #[serde(default = "lead_in")]
+        lead_in_m: f64,
+        #[serde(default = "lead_out")]
+        lead_out_m: f64,
+    },
     /// A rectangular pothole `depth_m` deep and `length_m` long.
     Pothole {
         length_m: f64,
@@ -429,6 +457,27 @@ pub enum Terrain {
 
 fn lead_in() -> f64 {
     10.0
+}
+fn waviness() -> f64 {
+    2.0
+}
+/// The band's ends, cycles/m: wavelengths from 20 m down to 0.1 m.
+fn n_min() -> f64 {
+    0.05
+}
+fn n_max() -> f64 {
+    10.0
+}
+fn fade() -> f64 {
+    5.0
+}
+
+/// ISO 8608 class-mean displacement PSD at n0 = 0.1 cycles/m, m³ (classes A–H).
+pub fn iso8608_class_gd_n0_m3(class: &str) -> Option<f64> {
+    let i = ["A", "B", "C", "D", "E", "F", "G", "H"]
+        .iter()
+        .position(|c| c.eq_ignore_ascii_case(class))?;
+    Some(16e-6 * 4f64.powi(i as i32))
 }
 fn lead_out() -> f64 {
     20.0
@@ -815,6 +864,19 @@ impl Model {
             Some(e) => Err(e),
             None => {
                 self.terrain.validate()?;
+                if let Terrain::Iso8608 {
+                    n_max_cycles_per_m, ..
+                } = self.terrain
+                {
+                    let nyquist = 0.5 / self.simulation.terrain_spacing_m;
+                    if n_max_cycles_per_m > nyquist {
+                        return Err(RangeError {
+                            key: "terrain.n_max_cycles_per_m".into(),
+                            expected: format!("at most the profile's Nyquist frequency 1/(2 simulation.terrain_spacing_m) = {nyquist} cycles/m"),
+                            got: format!("{n_max_cycles_per_m}"),
+                        });
+                    }
+                }
                 crate::model::hsu::validate_geometry(&self.suspension)
             }
         }
@@ -892,6 +954,59 @@ impl Terrain {
                 lead_out_m,
             } => {
                 c.check("terrain.height_m", *height_m, true, "a height in m");
+                (*lead_in_m, *lead_out_m)
+            }
+            Terrain::Iso8608 {
+                realisation: _,
+                class,
+                gd_n0_m3,
+                waviness,
+                n_min_cycles_per_m,
+                n_max_cycles_per_m,
+                length_m,
+                fade_m,
+                lead_in_m,
+                lead_out_m,
+            } => {
+                match (class, gd_n0_m3) {
+                    (Some(name), None) => c.check(
+                        "terrain.class",
+                        0.0,
+                        iso8608_class_gd_n0_m3(name).is_some(),
+                        "an ISO 8608 class, \"A\" to \"H\"",
+                    ),
+                    (None, Some(g)) => c.positive("terrain.gd_n0_m3", *g, "PSD in m³"),
+                    _ => c.check(
+                        "terrain.class",
+                        0.0,
+                        false,
+                        "exactly one of `class` and `gd_n0_m3`",
+                    ),
+                }
+                c.positive("terrain.waviness", *waviness, "exponent");
+                c.positive(
+                    "terrain.n_min_cycles_per_m",
+                    *n_min_cycles_per_m,
+                    "spatial frequency in cycles/m",
+                );
+                c.check(
+                    "terrain.n_max_cycles_per_m",
+                    *n_max_cycles_per_m,
+                    n_max_cycles_per_m > n_min_cycles_per_m,
+                    "a spatial frequency above n_min_cycles_per_m",
+                );
+                c.check(
+                    "terrain.length_m",
+                    *length_m,
+                    *length_m >= 2.0 / n_min_cycles_per_m,
+                    "at least two of the longest wavelengths (2 / n_min_cycles_per_m)",
+                );
+                c.check(
+                    "terrain.fade_m",
+                    *fade_m,
+                    *fade_m >= 0.0 && 2.0 * fade_m <= *length_m,
+                    "a fade of at most half the length",
+                );
                 (*lead_in_m, *lead_out_m)
             }
             Terrain::Pothole {

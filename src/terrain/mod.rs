@@ -57,10 +57,17 @@ impl Terrain {
                 lead_out_m,
                 ..
             } => lead_in_m + lead_out_m,
+            Terrain::Iso8608 {
+                length_m,
+                lead_in_m,
+                lead_out_m,
+                ..
+            } => lead_in_m + length_m + lead_out_m,
         }
     }
 
-    /// Exact elevation of the course at x, m (x from the start of the lead-in).
+    /// Exact elevation of the course at x, m (x from the start of the lead-in); NaN for random
+    /// profiles, which exist only as sampled realisations ([`Terrain::profile`]).
     pub fn elevation_m(&self, x_m: f64) -> f64 {
         match *self {
             Terrain::Flat { .. } => 0.0,
@@ -131,18 +138,47 @@ impl Terrain {
                     0.0
                 }
             }
+            Terrain::Iso8608 { .. } => f64::NAN,
         }
     }
 
     /// Samples the course at `spacing_m` over its length (plus one spacing so the end is covered).
-    pub fn profile<R: Real>(&self, spacing_m: f64) -> Profile<R> {
+    /// Random profiles draw realisation `seed` (see [`realisation_seed`]).
+    pub fn profile<R: Real>(&self, spacing_m: f64, seed: u64) -> Profile<R> {
         let n = (self.length_m() / spacing_m).ceil() as usize + 2;
+        let z: Vec<f64> = match self {
+            Terrain::Iso8608 {
+                lead_in_m, fade_m, ..
+            } => {
+                let section = iso8608_section(self, spacing_m, seed);
+                let start = (lead_in_m / spacing_m).round() as usize;
+                let fade_samples = (fade_m / spacing_m).round() as usize;
+                let last = section.len().saturating_sub(1);
+                // Raised-cosine fade over `fade_m` at both ends of the random section.
+                let window = |j: usize| {
+                    let from_end = j.min(last - j);
+                    if fade_samples == 0 || from_end >= fade_samples {
+                        1.0
+                    } else {
+                        0.5 * (1.0
+                            - (std::f64::consts::PI * from_end as f64 / fade_samples as f64).cos())
+                    }
+                };
+                (0..n)
+                    .map(|i| match i.checked_sub(start) {
+                        Some(j) if j < section.len() => section[j] * window(j),
+                        _ => 0.0,
+                    })
+                    .collect()
+            }
+            _ => (0..n)
+                .map(|i| self.elevation_m(i as f64 * spacing_m))
+                .collect(),
+        };
         Profile {
             spacing_m: R::from_f64(spacing_m),
             cells_per_m: R::from_f64(1.0 / spacing_m),
-            z_m: (0..n)
-                .map(|i| R::from_f64(self.elevation_m(i as f64 * spacing_m)))
-                .collect(),
+            z_m: z.into_iter().map(R::from_f64).collect(),
         }
     }
 }
@@ -194,4 +230,79 @@ pub fn terrain_sample<R: Scalar>(z_m: &[R], cells_per_m: R, x_m: R) -> (R, R) {
     let frac = (cell - R::from_f64(i as f64)).min(R::ONE);
     let slope = (z_m[i + 1] - z_m[i]) * cells_per_m;
     (z_m[i] + frac * (z_m[i + 1] - z_m[i]), slope)
+}
+
+/// Spatial frequency of the ISO 8608 reference, cycles/m.
+pub const ISO8608_N0_CYCLES_PER_M: f64 = 0.1;
+
+/// The seed of a terrain realisation: SplitMix64 of the study seed and the terrain case, so a
+/// realisation depends on nothing else (not threads, batches or shards), and on no crate's
+/// generator that might change between versions.
+pub fn realisation_seed(study_seed: u64, terrain_id: u64) -> u64 {
+    let mut s = SplitMix64(study_seed ^ terrain_id.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    s.next_u64()
+}
+
+/// SplitMix64 (Steele, Lea & Flood 2014): a small generator with a fixed, published sequence.
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1), from the top 53 bits.
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// The random section of an ISO 8608 course (before fading), at `spacing_m`: the inverse real
+/// FFT of amplitudes sqrt(2 G_d(n_k) Δn) at n_k = k/(N spacing) inside [n_min, n_max] with
+/// uniform random phases, so that its variance is Σ G_d(n_k) Δn ≈ ∫ G_d dn over the band.
+pub fn iso8608_section(t: &Terrain, spacing_m: f64, seed: u64) -> Vec<f64> {
+    let Terrain::Iso8608 {
+        class,
+        gd_n0_m3,
+        waviness,
+        n_min_cycles_per_m,
+        n_max_cycles_per_m,
+        length_m,
+        ..
+    } = t
+    else {
+        return Vec::new();
+    };
+    let g0 = gd_n0_m3
+        .or_else(|| {
+            class
+                .as_deref()
+                .and_then(crate::study::spec::iso8608_class_gd_n0_m3)
+        })
+        .unwrap_or(0.0);
+    let n = ((length_m / spacing_m).ceil() as usize)
+        .next_multiple_of(2)
+        .max(2);
+    let dn = 1.0 / (n as f64 * spacing_m);
+    let mut rng = SplitMix64(seed);
+    let mut planner = realfft::RealFftPlanner::<f64>::new();
+    let c2r = planner.plan_fft_inverse(n);
+    let mut spectrum = c2r.make_input_vec();
+    for (k, bin) in spectrum.iter_mut().enumerate() {
+        let phase = 2.0 * std::f64::consts::PI * rng.next_f64();
+        let nk = k as f64 * dn;
+        if k == 0 || k == n / 2 || nk < *n_min_cycles_per_m || nk > *n_max_cycles_per_m {
+            continue;
+        }
+        let amplitude = (2.0 * g0 * (nk / ISO8608_N0_CYCLES_PER_M).powf(-waviness) * dn).sqrt();
+        // c2r gives x_j = Σ_k 2 Re(X_k e^{2πijk/N}) over 0 < k < N/2: X_k = A_k/2 e^{iφ_k}.
+        *bin = realfft::num_complex::Complex::from_polar(0.5 * amplitude, phase);
+    }
+    let mut z = c2r.make_output_vec();
+    c2r.process(&mut spectrum, &mut z)
+        .expect("buffer sizes come from the plan");
+    z
 }
