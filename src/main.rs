@@ -6,6 +6,21 @@ mod cli;
 use clap::Parser;
 
 fn main() {
+    // A reader that closes the pipe early (`hydrogas check … | head`) ends the output, as it
+    // does for other Unix tools: exit quietly instead of reporting a failed print.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let message = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(0);
+        }
+        default_hook(info);
+    }));
     let args = cli::Cli::parse();
     if let Err(e) = cli::dispatch(args) {
         eprintln!("error: {e}");

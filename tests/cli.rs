@@ -425,3 +425,19 @@ fn in_plane_studies_run_with_per_station_columns() {
         std::fs::remove_file(&out).unwrap();
     }
 }
+
+#[test]
+fn a_reader_closing_the_pipe_ends_the_output_quietly() {
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hydrogas"))
+        .args(["check", &study("paper_csky_sweep.toml")])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(out.status.success(), "{:?} {err}", out.status);
+}
