@@ -35,22 +35,13 @@ struct InPlaneState {
     valve_opening: array<f32, 8>,
 }
 
-struct StationOutputs {
-    hull_accel_mps2: f32,
-    travel_m: f32,
-    travel_rate_mps: f32,
-    contact_force_n: f32,
-    damper_n: f32,
-    damper_dp_pa: f32,
-    gas_pressure_pa: f32,
-    stop_contact: bool,
-}
-
 struct InPlaneOutputs {
     hull_accel_mps2: f32,
     pitch_accel_radps2: f32,
     seat_accel_mps2: f32,
-    station: array<StationOutputs, 8>,
+    // Each station reports the quarter-car's outputs (the hull above it, the lumped contact,
+    // one unit's damper).
+    station: array<QuarterCarOutputs, 8>,
 }
 
 struct StationRoads {
@@ -100,8 +91,8 @@ fn in_plane_derivative(p: InPlaneParams, x_in: InPlaneState, roads_in: StationRo
         let travel_rate_mps = x.wheel_v_mps[i] - hull_v;
         let u = unit_force(p.hsu, travel_m, travel_rate_mps, x.valve_opening[i]);
         let station_n = units * u.total_n;
-        let contact_n = max(p.station_contact_stiffness_n_per_m * (roads.z_m[i] - x.wheel_z_m[i] + deflection0[i])
-            + p.station_contact_damping_ns_per_m * (roads.rate_mps[i] - x.wheel_v_mps[i]), 0.0);
+        let contact_n = unilateral_contact_n(p.station_contact_stiffness_n_per_m, p.station_contact_damping_ns_per_m,
+            deflection0[i], roads.z_m[i], roads.rate_mps[i], x.wheel_z_m[i], x.wheel_v_mps[i]);
         total_n = total_n + station_n;
         moment_nm = moment_nm + a * station_n;
         dx.wheel_z_m[i] = x.wheel_v_mps[i];
@@ -111,7 +102,7 @@ fn in_plane_derivative(p: InPlaneParams, x_in: InPlaneState, roads_in: StationRo
         } else {
             dx.valve_opening[i] = 0.0;
         }
-        out.station[i] = StationOutputs(0.0, travel_m, travel_rate_mps, contact_n, u.damper_n, u.damper_dp_pa,
+        out.station[i] = QuarterCarOutputs(0.0, travel_m, travel_rate_mps, contact_n, u.damper_n, u.damper_dp_pa,
             u.gas_pressure_pa, u.stop_contact);
     }
     let hull_accel_mps2 = total_n * p.inv_hull_mass_per_kg - p.gravity_mps2;
@@ -242,18 +233,9 @@ fn in_plane_advance(p: InPlaneParams, road: Road, dt_s: f32, run: ptr<function, 
             seat_sample(&seat, out.seat_accel_mps2, x_step.pitch_rate_radps, out.pitch_accel_radps2);
             (*run).seat = seat;
             for (var i = 0u; i < p.stations; i = i + 1u) {
-                let so = out.station[i];
                 var acc = (*run).station[i];
-                accumulator_sample(&acc, Sample(
-                    so.hull_accel_mps2,
-                    so.travel_m - travel0[i],
-                    so.stop_contact,
-                    so.contact_force_n,
-                    so.damper_n * so.travel_rate_mps,
-                    so.damper_dp_pa,
-                    so.gas_pressure_pa,
-                    (*run).ctrl[i].saturated != 0u,
-                ), contact0[i]);
+                accumulator_sample(&acc, outputs_sample(out.station[i], travel0[i], (*run).ctrl[i].saturated != 0u),
+                    contact0[i]);
                 (*run).station[i] = acc;
             }
         }

@@ -38,9 +38,21 @@ fn static_contact_force_n(p: QuarterCarParams) -> f32 {
     return (p.sprung_mass_kg + p.unsprung_mass_kg) * p.gravity_mps2;
 }
 
+fn unilateral_contact_n(stiffness_n_per_m: f32, damping_ns_per_m: f32, static_deflection_m: f32,
+    road_z_m: f32, road_rate_mps: f32, wheel_z_m: f32, wheel_v_mps: f32) -> f32 {
+    return max(stiffness_n_per_m * (road_z_m - wheel_z_m + static_deflection_m)
+        + damping_ns_per_m * (road_rate_mps - wheel_v_mps), 0.0);
+}
+
 fn contact_force_n(p: QuarterCarParams, road_z_m: f32, road_rate_mps: f32, wheel_z_m: f32, wheel_v_mps: f32) -> f32 {
-    return max(p.contact_stiffness_n_per_m * (road_z_m - wheel_z_m + p.static_contact_deflection_m)
-        + p.contact_damping_ns_per_m * (road_rate_mps - wheel_v_mps), 0.0);
+    return unilateral_contact_n(p.contact_stiffness_n_per_m, p.contact_damping_ns_per_m,
+        p.static_contact_deflection_m, road_z_m, road_rate_mps, wheel_z_m, wheel_v_mps);
+}
+
+// Twin of `QuarterCarOutputs::sample`.
+fn outputs_sample(out: QuarterCarOutputs, static_travel_m: f32, valve_saturated: bool) -> Sample {
+    return Sample(out.hull_accel_mps2, out.travel_m - static_travel_m, out.stop_contact, out.contact_force_n,
+        out.damper_n * out.travel_rate_mps, out.damper_dp_pa, out.gas_pressure_pa, valve_saturated);
 }
 
 struct Derivative {
@@ -149,16 +161,8 @@ fn quarter_car_advance(p: QuarterCarParams, road: Road, dt_s: f32, run: ptr<func
         let out = s.out;
         if (step >= metrics_from_step) {
             var acc = (*run).acc;
-            accumulator_sample(&acc, Sample(
-                out.hull_accel_mps2,
-                out.travel_m - p.static_travel_m,
-                out.stop_contact,
-                out.contact_force_n,
-                out.damper_n * out.travel_rate_mps,
-                out.damper_dp_pa,
-                out.gas_pressure_pa,
-                (*run).ctrl.saturated != 0u,
-            ), static_contact_n);
+            accumulator_sample(&acc, outputs_sample(out, p.static_travel_m, (*run).ctrl.saturated != 0u),
+                static_contact_n);
             (*run).acc = acc;
         }
         (*run).hull_accel_mps2 = out.hull_accel_mps2;

@@ -8,12 +8,12 @@
 //! terrain at x(t) − (a_1 − a_i). Wheel motion is vertical (the arm's arc is neglected) and
 //! track tension is neglected. The driver's seat at a_d sees z̈ + a_d θ̈.
 
-use crate::metrics::{Accumulator, Metrics, Sample};
+use crate::metrics::{Accumulator, Metrics};
 use crate::model::control::{
     control_update, initial_valve_opening, valve_is_state, ControlParams, ControllerState,
 };
 use crate::model::hsu::{kinematics, spring_force_n, unit_force, HsuParams};
-use crate::model::quarter_car::{NoEquilibrium, Road, RunEnd};
+use crate::model::quarter_car::{unilateral_contact_n, NoEquilibrium, Road, RunEnd};
 use crate::real::{Count, KahanSum, Mask, Real, Scalar};
 use crate::study::spec::{Model, G_MPS2, MAX_STATIONS};
 
@@ -215,21 +215,9 @@ pub struct InPlaneState<R> {
     pub valve_opening: [R; MAX_STATIONS],
 }
 
-/// What one station does at an instant (per unit where a unit quantity is meant).
-#[derive(Clone, Copy, Debug)]
-pub struct StationOutputs<R: Real> {
-    /// Vertical acceleration of the hull above the station, z̈ + a_i θ̈, m/s².
-    pub hull_accel_mps2: R,
-    pub travel_m: R,
-    pub travel_rate_mps: R,
-    /// Contact force of the lumped station, N.
-    pub contact_force_n: R,
-    /// Damper force of one unit, N.
-    pub damper_n: R,
-    pub damper_dp_pa: R,
-    pub gas_pressure_pa: R,
-    pub stop_contact: R::Mask,
-}
+/// What one station does at an instant: the quarter-car's outputs, with the hull above the
+/// station, the lumped station's contact force and one unit's damper quantities.
+pub type StationOutputs<R> = crate::model::quarter_car::QuarterCarOutputs<R>;
 
 /// Outputs of the in-plane derivative.
 #[derive(Clone, Copy, Debug)]
@@ -290,10 +278,15 @@ pub fn in_plane_derivative<R: Real>(
         let u = unit_force(&p.hsu, travel_m, travel_rate_mps, x.valve_opening[i]);
         let station_n = units * u.total_n;
         let (road_z, road_rate) = roads[i];
-        let contact_n = (p.station_contact_stiffness_n_per_m
-            * (road_z - x.wheel_z_m[i] + p.static_contact_deflection_m[i])
-            + p.station_contact_damping_ns_per_m * (road_rate - x.wheel_v_mps[i]))
-            .max(R::ZERO);
+        let contact_n = unilateral_contact_n(
+            p.station_contact_stiffness_n_per_m,
+            p.station_contact_damping_ns_per_m,
+            p.static_contact_deflection_m[i],
+            road_z,
+            road_rate,
+            x.wheel_z_m[i],
+            x.wheel_v_mps[i],
+        );
         total_n = total_n + station_n;
         moment_nm = moment_nm + a * station_n;
         dx.wheel_z_m[i] = x.wheel_v_mps[i];
@@ -591,16 +584,7 @@ pub fn in_plane_advance<R: Scalar>(
             for i in 0..n {
                 let s = &out.station[i];
                 run.station[i].sample(
-                    &Sample {
-                        accel_mps2: s.hull_accel_mps2,
-                        travel_from_static_m: s.travel_m - p.static_travel_m[i],
-                        stop_contact: s.stop_contact,
-                        contact_force_n: s.contact_force_n,
-                        damper_power_w: s.damper_n * s.travel_rate_mps,
-                        damper_dp_pa: s.damper_dp_pa,
-                        gas_pressure_pa: s.gas_pressure_pa,
-                        valve_saturated: run.ctrl[i].saturated != 0,
-                    },
+                    &s.sample(p.static_travel_m[i], run.ctrl[i].saturated != 0),
                     p.static_contact_force_n[i],
                     true,
                 );

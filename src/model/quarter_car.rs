@@ -126,7 +126,9 @@ pub struct QuarterCarState<R> {
     pub valve_opening: R,
 }
 
-/// What the derivative also knows at a state.
+/// What the derivative also knows at a state (also what each in-plane station reports, where
+/// `hull_accel_mps2` is the hull above the station, the contact force the lumped station's and
+/// the damper quantities one unit's).
 #[derive(Clone, Copy, Debug)]
 pub struct QuarterCarOutputs<R: Real> {
     pub hull_accel_mps2: R,
@@ -139,7 +141,25 @@ pub struct QuarterCarOutputs<R: Real> {
     pub stop_contact: R::Mask,
 }
 
-/// Unilateral contact F_c = max(0, k_t (z_r − z_u + d_t) + c_t (ż_r − ż_u)).
+/// Unilateral contact F_c = max(0, k_t (z_r − z_u + d_t) + c_t (ż_r − ż_u)), with z_u measured
+/// from static and d_t the static deflection; shared by the quarter-car and every in-plane
+/// station.
+#[inline(always)]
+pub fn unilateral_contact_n<R: Real>(
+    stiffness_n_per_m: R,
+    damping_ns_per_m: R,
+    static_deflection_m: R,
+    road_z_m: R,
+    road_rate_mps: R,
+    wheel_z_m: R,
+    wheel_v_mps: R,
+) -> R {
+    (stiffness_n_per_m * (road_z_m - wheel_z_m + static_deflection_m)
+        + damping_ns_per_m * (road_rate_mps - wheel_v_mps))
+        .max(R::ZERO)
+}
+
+/// The quarter-car's contact (see [`unilateral_contact_n`]).
 #[inline(always)]
 pub fn contact_force_n<R: Real>(
     p: &QuarterCarParams<R>,
@@ -148,9 +168,32 @@ pub fn contact_force_n<R: Real>(
     wheel_z_m: R,
     wheel_v_mps: R,
 ) -> R {
-    (p.contact_stiffness_n_per_m * (road_z_m - wheel_z_m + p.static_contact_deflection_m)
-        + p.contact_damping_ns_per_m * (road_rate_mps - wheel_v_mps))
-        .max(R::ZERO)
+    unilateral_contact_n(
+        p.contact_stiffness_n_per_m,
+        p.contact_damping_ns_per_m,
+        p.static_contact_deflection_m,
+        road_z_m,
+        road_rate_mps,
+        wheel_z_m,
+        wheel_v_mps,
+    )
+}
+
+impl<R: Real> QuarterCarOutputs<R> {
+    /// What the metrics take from these outputs: travel from static, damper power F_d δ̇.
+    #[inline(always)]
+    pub fn sample(&self, static_travel_m: R, valve_saturated: R::Mask) -> Sample<R> {
+        Sample {
+            accel_mps2: self.hull_accel_mps2,
+            travel_from_static_m: self.travel_m - static_travel_m,
+            stop_contact: self.stop_contact,
+            contact_force_n: self.contact_force_n,
+            damper_power_w: self.damper_n * self.travel_rate_mps,
+            damper_dp_pa: self.damper_dp_pa,
+            gas_pressure_pa: self.gas_pressure_pa,
+            valve_saturated,
+        }
+    }
 }
 
 /// State derivative of the quarter-car; `valve_cmd` is the held command (the valve's target).
@@ -444,16 +487,7 @@ pub fn quarter_car_advance<R: Real>(
         road_start = road_end;
         observe(step, &x_step, &out, run.ctrl.u_cmd);
         run.acc.sample(
-            &Sample {
-                accel_mps2: out.hull_accel_mps2,
-                travel_from_static_m: out.travel_m - p.static_travel_m,
-                stop_contact: out.stop_contact,
-                contact_force_n: out.contact_force_n,
-                damper_power_w: out.damper_n * out.travel_rate_mps,
-                damper_dp_pa: out.damper_dp_pa,
-                gas_pressure_pa: out.gas_pressure_pa,
-                valve_saturated: run.ctrl.saturated.nonzero(),
-            },
+            &out.sample(p.static_travel_m, run.ctrl.saturated.nonzero()),
             static_contact_n,
             active & !metrics_from_step.above(step),
         );
