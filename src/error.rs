@@ -1,4 +1,5 @@
-//! Errors and the exit codes they map to: 2 for bad input, 1 for a failed run.
+//! Errors and the exit codes they map to: 2 for bad input, 1 for a failed run, 128 + the signal
+//! for an interrupted one (130 for Ctrl-C).
 
 use std::path::Path;
 
@@ -10,6 +11,10 @@ pub enum Error {
     /// The work failed (I/O while writing results, an engine failure).
     #[error("{0}")]
     Run(String),
+    /// The run stopped on a signal (SIGINT from Ctrl-C, SIGTERM from a scheduler) after keeping
+    /// what was finished; the exit status is 128 + the signal's number, as a shell reports it.
+    #[error("interrupted by {name}")]
+    Interrupted { name: &'static str, signal: i32 },
 }
 
 impl Error {
@@ -24,6 +29,7 @@ impl Error {
         match self {
             Error::Input { .. } => 2,
             Error::Run(_) => 1,
+            Error::Interrupted { signal, .. } => 128 + signal,
         }
     }
 }

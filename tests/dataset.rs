@@ -24,7 +24,7 @@ fn parts(dir: &Path) -> Vec<(String, Vec<u8>)> {
 }
 
 fn all_rows(path: &Path) -> arrow::record_batch::RecordBatch {
-    hydrogas::output::arrow::read_columns(&[path.to_path_buf()], |_| true).unwrap()
+    hydrogas::output::file::read_columns(&[path.to_path_buf()], |_| true).unwrap()
 }
 
 #[test]

@@ -9,7 +9,7 @@ use hydrogas::model::characteristics::{linearise, relief_crack_travel_m, rig_tes
 use hydrogas::model::hsu::{
     damper_conductance, damper_pressure_drop_pa, kinematics, spring_force_n, HsuParams,
 };
-use hydrogas::output::arrow::ArrowFile;
+use hydrogas::output::file::ResultFile;
 use hydrogas::plot::{stacked_chart, write_svg, Panel, Series};
 use hydrogas::study::Study;
 use std::collections::HashMap;
@@ -157,7 +157,7 @@ pub fn characteristics(study_path: &Path, output: &Path, plot: Option<&Path>) ->
     }
     let batch =
         RecordBatch::try_new(schema.clone(), cols).map_err(|e| Error::Run(e.to_string()))?;
-    let mut file = ArrowFile::create(output, &schema)?;
+    let mut file = ResultFile::create(output, &schema)?;
     file.write(&batch)?;
     file.finish()?;
     if let Some(svg) = plot {

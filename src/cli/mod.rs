@@ -4,6 +4,7 @@ mod bench;
 mod characteristics;
 mod check;
 mod info;
+mod interrupt;
 mod pareto;
 mod plot;
 mod report;
@@ -45,7 +46,7 @@ enum Command {
     /// Run a study and write one row per run to an Arrow IPC file.
     Run {
         study: PathBuf,
-        /// Output Arrow IPC (Feather v2) file.
+        /// Output file (Arrow IPC, or Parquet for `.parquet`), or a dataset directory `DIR/`.
         #[arg(short, long)]
         output: PathBuf,
         #[arg(long, value_enum, default_value_t = Backend::Auto)]
@@ -77,6 +78,9 @@ enum Command {
         /// When stderr is not a terminal, a progress line at most every this many seconds.
         #[arg(long, default_value_t = 10.0)]
         progress_every: f64,
+        /// How results are stored (default: Parquet for `-o NAME.parquet`, else Arrow IPC).
+        #[arg(long, value_enum)]
+        format: Option<hydrogas::output::file::Format>,
     },
     /// Validate a study and print its plan: runs, steps, memory and a time estimate.
     Check {
@@ -304,6 +308,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             shards,
             resume,
             progress_every,
+            format,
         } => {
             let is_dataset =
                 output.to_string_lossy().ends_with('/') || output.is_dir() || part_runs.is_some();
@@ -344,6 +349,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
                 quiet,
                 dataset,
                 progress_every,
+                format,
             )
         }
         Command::Check {

@@ -8,7 +8,7 @@ use hydrogas::analysis::filter::Expr;
 use hydrogas::analysis::pareto::{analyse, minimisation_values, Analysis, Objective};
 use hydrogas::analysis::summary::{cell, group_rows, is_factor, is_metric, summarize};
 use hydrogas::error::{Error, Result};
-use hydrogas::output::arrow::{read_columns, ArrowFile};
+use hydrogas::output::file::{read_columns, ResultFile};
 use hydrogas::plot::{front_chart, write_svg, FrontGroup};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -121,7 +121,7 @@ pub fn pareto(a: Args) -> Result<()> {
     let groups = group_rows(&table, &by)?;
     let analysis = analyse(&points, &objectives, &groups, a.reference);
     let out = with_ranks(&table, &analysis)?;
-    let mut file = ArrowFile::create(a.output, &out.schema())?;
+    let mut file = ResultFile::create(a.output, &out.schema())?;
     file.write(&out)?;
     file.finish()?;
     let fronts = Fronts {

@@ -6,7 +6,7 @@ use hydrogas::analysis::filter::Expr;
 use hydrogas::analysis::pareto::{minimisation_values, Objective};
 use hydrogas::analysis::summary::{cell, group_rows};
 use hydrogas::error::{Error, Result};
-use hydrogas::output::arrow::read_columns;
+use hydrogas::output::file::read_columns;
 use hydrogas::plot::{line_chart, write_svg, Series};
 use std::path::{Path, PathBuf};
 

@@ -8,7 +8,7 @@ use super::run::run_log_path;
 use hydrogas::analysis::pareto::{analyse, minimisation_values, Objective};
 use hydrogas::analysis::summary::{group_rows, is_factor};
 use hydrogas::error::{Error, Result};
-use hydrogas::output::arrow::read_columns;
+use hydrogas::output::file::read_columns;
 use std::collections::BTreeSet;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};

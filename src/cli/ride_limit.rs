@@ -8,7 +8,8 @@ use arrow::record_batch::RecordBatch;
 use hydrogas::analysis::ride_limit::{ride_limits, Method, RideLimit};
 use hydrogas::engine::Precision;
 use hydrogas::error::{Error, Result};
-use hydrogas::output::arrow::{axis_column, ArrowFile};
+use hydrogas::output::arrow::axis_column;
+use hydrogas::output::file::ResultFile;
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use std::collections::HashMap;
@@ -55,7 +56,7 @@ pub fn ride_limit(
     });
     let wall_s = start.elapsed().as_secs_f64();
     let batch = table(&plan, &limits, limit_w, method, precision)?;
-    let mut f = ArrowFile::create(output, &batch.schema())?;
+    let mut f = ResultFile::create(output, &batch.schema())?;
     f.write(&batch)?;
     f.finish()?;
     for l in &limits {

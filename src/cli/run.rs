@@ -1,5 +1,6 @@
 //! `hydrogas run`: study → Arrow file, with a closing summary.
 
+use super::interrupt::Interrupt;
 use super::{thread_pool, Backend};
 use hydrogas::engine::cpu::CpuPrecision;
 use hydrogas::engine::cpu::Prepared;
@@ -7,11 +8,12 @@ use hydrogas::engine::gpu::GpuEngine;
 use hydrogas::engine::{run_batch, Engine};
 use hydrogas::engine::{Precision, Status};
 use hydrogas::error::{Error, Result};
-use hydrogas::output::arrow::{record_batch, schema, ArrowFile, Provenance, ROWS_PER_RECORD_BATCH};
+use hydrogas::output::arrow::{record_batch, schema, Provenance};
 use hydrogas::output::dataset::{
     manifest_path, part_is_complete, part_path, part_range, read_manifest, shard_parts, study_hash,
     write_manifest, Manifest,
 };
+use hydrogas::output::file::{Format, ResultFile, ROWS_PER_RECORD_BATCH};
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use std::path::Path;
@@ -28,6 +30,7 @@ pub fn run(
     quiet: bool,
     dataset: Option<DatasetArgs>,
     progress_every_s: f64,
+    format: Option<Format>,
 ) -> Result<()> {
     if batch_runs == Some(0) {
         return Err(Error::Input {
@@ -35,7 +38,9 @@ pub fn run(
             message: "argument `--batch-runs`: expected at least 1 run per batch, got 0".into(),
         });
     }
+    let format = output_format(output, format, dataset.is_some())?;
     let plan = Plan::new(Study::load(study_path)?)?;
+    let interrupt = Interrupt::install()?;
     let engine = choose_engine(backend, precision, quiet)?;
     let pool = thread_pool(threads)?;
     let provenance = match &engine {
@@ -72,11 +77,14 @@ pub fn run(
         quiet,
         dataset: dataset.as_ref(),
         progress: &progress,
+        interrupt: &interrupt,
+        format,
     };
-    let summary = pool.install(|| match precision {
-        Precision::F32 => write_all::<f32>(&out),
-        Precision::F64 => write_all::<f64>(&out),
-    })?;
+    let mut summary = Summary::new();
+    let written = pool.install(|| match precision {
+        Precision::F32 => write_all::<f32>(&out, &mut summary),
+        Precision::F64 => write_all::<f64>(&out, &mut summary),
+    });
     let wall_s = start.elapsed().as_secs_f64();
     let engine_label = match &engine {
         Engine::Cpu => format!(
@@ -86,18 +94,48 @@ pub fn run(
         ),
         Engine::Gpu(..) => "f32".to_string(),
     };
-    let log = match &dataset {
-        None => run_log_path(output),
-        Some(d) => output.join(format!("_run-{:04}-of-{:04}.json", d.shard, d.shards)),
+    let stopped = match written {
+        Ok(()) => None,
+        Err(Error::Interrupted { name, signal }) => Some((name, signal)),
+        Err(e) => return Err(e),
     };
-    write_run_log(
-        &log,
-        &plan,
-        &summary,
-        wall_s,
-        &provenance.adapter,
-        &engine_label,
-    )?;
+    let log = match (&dataset, stopped) {
+        (None, None) => Some(run_log_path(output)),
+        // An interrupted single file is discarded; there is nothing for a log to describe.
+        (None, Some(_)) => None,
+        (Some(d), _) => Some(output.join(format!("_run-{:04}-of-{:04}.json", d.shard, d.shards))),
+    };
+    if let Some(log) = log {
+        write_run_log(
+            &log,
+            &plan,
+            &summary,
+            wall_s,
+            &provenance.adapter,
+            &engine_label,
+            stopped.map(|(name, _)| name),
+        )?;
+    }
+    if let Some((name, signal)) = stopped {
+        progress.end_line();
+        eprintln!(
+            "{}",
+            match &dataset {
+                None => format!(
+                    "{name}: stopped; {} not written (a single file is all or nothing: `-o DIR/` keeps finished parts)",
+                    output.display()
+                ),
+                Some(_) => format!(
+                    "{name}: stopped; this run finished {} parts ({} runs of the shard's {}), kept in {}; the part in flight was discarded; run again with `--resume` to finish",
+                    summary.files,
+                    summary.runs,
+                    todo,
+                    output.display()
+                ),
+            }
+        );
+        return Err(Error::Interrupted { name, signal });
+    }
     if !quiet {
         let counts: Vec<String> = summary
             .statuses
@@ -131,15 +169,17 @@ fn write_run_log(
     wall_s: f64,
     adapter: &str,
     engine: &str,
+    interrupted_by: Option<&str>,
 ) -> Result<()> {
     let statuses: serde_json::Map<String, serde_json::Value> = summary
         .statuses
         .iter()
         .map(|(s, n)| (s.as_str().to_string(), (*n).into()))
         .collect();
-    let log = serde_json::json!({
+    let mut log = serde_json::json!({
         "study": plan.study.info.name,
         "runs": plan.runs(),
+        "runs_done": summary.runs,
         "run_steps": summary.run_steps,
         "wall_s": wall_s,
         "run_steps_per_s": summary.run_steps as f64 / wall_s,
@@ -147,6 +187,9 @@ fn write_run_log(
         "engine": engine,
         "statuses": statuses,
     });
+    if let Some(name) = interrupted_by {
+        log["interrupted_by"] = name.into();
+    }
     std::fs::write(path, serde_json::to_string_pretty(&log).unwrap_or_default())
         .map_err(|e| Error::Run(format!("{}: writing the run log: {e}", path.display())))
 }
@@ -201,10 +244,38 @@ pub fn choose_engine(backend: Backend, precision: Precision, quiet: bool) -> Res
     }
 }
 
-/// Counts of a finished run.
+/// Counts of the runs written (a part discarded on a stop signal counts for nothing).
 pub struct Summary {
     pub statuses: [(Status, u64); 4],
     pub run_steps: u64,
+    pub runs: u64,
+    /// Result files (parts) finished.
+    pub files: u64,
+}
+
+impl Summary {
+    fn new() -> Summary {
+        Summary {
+            statuses: [
+                (Status::Ok, 0),
+                (Status::Diverged, 0),
+                (Status::NoEquilibrium, 0),
+                (Status::Invalid, 0),
+            ],
+            run_steps: 0,
+            runs: 0,
+            files: 0,
+        }
+    }
+
+    fn add(&mut self, other: &Summary) {
+        self.runs += other.runs;
+        self.files += other.files;
+        self.run_steps += other.run_steps;
+        for ((_, n), (_, m)) in self.statuses.iter_mut().zip(&other.statuses) {
+            *n += m;
+        }
+    }
 }
 
 /// Progress on stderr: on a terminal one line redrawn after every batch (runs done, runs/s,
@@ -231,6 +302,13 @@ impl Progress {
             every_s,
             terminal: std::io::stderr().is_terminal(),
             quiet,
+        }
+    }
+
+    /// Ends a redrawn terminal line before other messages.
+    fn end_line(&self) {
+        if self.terminal && !self.quiet {
+            eprintln!();
         }
     }
 
@@ -279,6 +357,8 @@ struct Output<'a> {
     quiet: bool,
     dataset: Option<&'a DatasetArgs>,
     progress: &'a Progress,
+    interrupt: &'a Interrupt,
+    format: Format,
 }
 
 /// The writing of an [`Output`] with the engine's prepared inputs.
@@ -291,7 +371,8 @@ struct Job<'a, R: CpuPrecision> {
 impl<R: CpuPrecision> Job<'_, R> {
     /// Runs `runs` and writes them to `output` (under a hidden `.NAME.partial` until finished), in record
     /// batches of a fixed size counted from the range's start, whatever the compute batch, so
-    /// that the bytes depend on the study and the range alone.
+    /// that the bytes depend on the study and the range alone. A stop signal ends it before the
+    /// next batch, and the unfinished file is removed.
     fn write_range(
         &self,
         output: &Path,
@@ -300,10 +381,12 @@ impl<R: CpuPrecision> Job<'_, R> {
     ) -> Result<()> {
         let plan = self.out.plan;
         let schema = schema(plan, self.out.provenance)?;
-        let mut file = ArrowFile::create(output, &schema)?;
+        let mut file = ResultFile::create_as(output, &schema, self.out.format)?;
         let (mut first, mut written) = (runs.start, runs.start);
         let mut pending = Vec::new();
+        let mut counts = Summary::new();
         while first < runs.end {
+            self.out.interrupt.check()?;
             let last = (first + self.out.batch_runs).min(runs.end);
             let results = run_batch(
                 plan,
@@ -314,9 +397,10 @@ impl<R: CpuPrecision> Job<'_, R> {
                 self.out.quiet,
             )?;
             self.out.progress.tick(results.len() as u64);
+            counts.runs += results.len() as u64;
             for r in &results {
-                summary.run_steps += r.steps as u64;
-                for (s, n) in summary.statuses.iter_mut() {
+                counts.run_steps += r.steps as u64;
+                for (s, n) in counts.statuses.iter_mut() {
                     if *s == r.status {
                         *n += 1;
                     }
@@ -333,30 +417,50 @@ impl<R: CpuPrecision> Job<'_, R> {
             }
             first = last;
         }
-        file.finish()
+        file.finish()?;
+        counts.files = 1;
+        summary.add(&counts);
+        Ok(())
     }
 }
 
-fn write_all<R: CpuPrecision>(out: &Output) -> Result<Summary> {
+fn write_all<R: CpuPrecision>(out: &Output, summary: &mut Summary) -> Result<()> {
     let job = Job::<R> {
         out,
         prepared: Prepared::<R>::new(out.plan),
         prepared_f32: matches!(out.engine, Engine::Gpu(..)).then(|| Prepared::<f32>::new(out.plan)),
     };
-    let mut summary = Summary {
-        statuses: [
-            (Status::Ok, 0),
-            (Status::Diverged, 0),
-            (Status::NoEquilibrium, 0),
-            (Status::Invalid, 0),
-        ],
-        run_steps: 0,
-    };
     match out.dataset {
-        None => job.write_range(out.path, 0..out.plan.runs(), &mut summary)?,
-        Some(d) => write_dataset(&job, out.path, d, &mut summary)?,
+        None => job.write_range(out.path, 0..out.plan.runs(), summary),
+        Some(d) => write_dataset(&job, out.path, d, summary),
     }
-    Ok(summary)
+}
+
+/// The format of the results: `--format`, else what a single file's name asks for
+/// ([`Format::of_path`]); a file named for the other format is refused.
+fn output_format(output: &Path, flag: Option<Format>, dataset: bool) -> Result<Format> {
+    let named = output.extension().and_then(|e| e.to_str()).and_then(|e| {
+        match e.to_ascii_lowercase().as_str() {
+            "parquet" => Some(Format::Parquet),
+            "arrow" | "feather" | "ipc" => Some(Format::Arrow),
+            _ => None,
+        }
+    });
+    match (flag, named) {
+        (Some(f), Some(n)) if !dataset && f != n => Err(Error::Input {
+            file: "command line".into(),
+            message: format!(
+                "argument `--format {}`: the output `{}` is named for {}; expected a name ending in `.{}`",
+                f.extension(),
+                output.display(),
+                n.extension(),
+                f.extension()
+            ),
+        }),
+        (Some(f), _) => Ok(f),
+        (None, _) if dataset => Ok(Format::Arrow),
+        (None, n) => Ok(n.unwrap_or(Format::Arrow)),
+    }
 }
 
 /// How a dataset directory is split and whether an earlier run is continued.
@@ -394,6 +498,7 @@ fn write_dataset<R: CpuPrecision>(
         shards: d.shards,
         parts: Default::default(),
         complete: false,
+        format: job.out.format,
     };
     let mut manifest = match read_manifest(&mpath)? {
         None => fresh,
@@ -404,6 +509,17 @@ fn write_dataset<R: CpuPrecision>(
                     format!(
                         "holds a dataset of another study or split ({}, {} runs in parts of {}); expected {} ({} runs in parts of {}): use another directory",
                         old.study, old.runs, old.part_runs, fresh.study, fresh.runs, d.part_runs
+                    ),
+                ));
+            }
+            if old.format != fresh.format {
+                return Err(Error::input(
+                    dir,
+                    format!(
+                        "holds {} parts of this study; expected {} (argument `--format`): resume with `--format {}`, or use another directory",
+                        old.format.extension(),
+                        fresh.format.extension(),
+                        old.format.extension()
                     ),
                 ));
             }
@@ -418,7 +534,7 @@ fn write_dataset<R: CpuPrecision>(
     };
     for i in manifest.shard_parts() {
         let range = manifest.part_range(i);
-        let path = part_path(dir, i);
+        let path = part_path(dir, i, manifest.format);
         if d.resume && manifest.parts.contains_key(&i) && part_is_complete(&path, &range) {
             job.out.progress.tick(range.end - range.start);
             continue;

@@ -2,7 +2,7 @@
 
 use hydrogas::analysis::summary::{cell, summarize as summary_table, STATISTICS};
 use hydrogas::error::{Error, Result};
-use hydrogas::output::arrow::{read_columns, ArrowFile};
+use hydrogas::output::file::{read_columns, ResultFile};
 use std::path::{Path, PathBuf};
 
 pub fn summarize(
@@ -24,7 +24,7 @@ pub fn summarize(
         }
     }
     if let Some(out) = output {
-        let mut f = ArrowFile::create(out, &summary.schema())?;
+        let mut f = ResultFile::create(out, &summary.schema())?;
         f.write(&summary)?;
         f.finish()?;
     }

@@ -4,7 +4,7 @@ use arrow::array::{ArrayRef, Float64Array};
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 use hydrogas::error::{Error, Result};
-use hydrogas::output::arrow::ArrowFile;
+use hydrogas::output::file::ResultFile;
 use hydrogas::plot::{line_chart, write_svg, Series};
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
@@ -69,7 +69,7 @@ pub fn terrain(
     ];
     let batch = RecordBatch::try_new(schema.clone(), cols)
         .map_err(|e| Error::Run(format!("building the profile table: {e}")))?;
-    let mut file = ArrowFile::create(output, &schema)?;
+    let mut file = ResultFile::create(output, &schema)?;
     file.write(&batch)?;
     file.finish()?;
 

@@ -8,7 +8,7 @@ use hydrogas::engine::cpu::{run_setup, Prepared};
 use hydrogas::error::{Error, Result};
 use hydrogas::model::in_plane::simulate_in_plane;
 use hydrogas::model::quarter_car::simulate_quarter_car;
-use hydrogas::output::arrow::ArrowFile;
+use hydrogas::output::file::ResultFile;
 use hydrogas::plot::{stacked_chart, write_svg, Panel, Series};
 use hydrogas::study::plan::{DesignState, Plan};
 use hydrogas::study::Study;
@@ -218,7 +218,7 @@ pub fn trace(
         arrays,
     )
     .map_err(|e| Error::Run(format!("building the trace: {e}")))?;
-    let mut f = ArrowFile::create(output, &batch.schema())?;
+    let mut f = ResultFile::create(output, &batch.schema())?;
     f.write(&batch)?;
     f.finish()?;
     println!(

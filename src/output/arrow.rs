@@ -1,7 +1,7 @@
 //! Arrow IPC (Feather v2) output: one row per run — ids, each varied parameter under its dotted
 //! path, `speed_kmh`, `status`, then the metrics (null unless `status` is `ok`). The schema's
 //! metadata carries the tool version, the study text, the resolved base parameters as JSON, the
-//! engine, precision and seed. Files are written under a temporary name and renamed when complete.
+//! engine, precision and seed. [`crate::output::file`] writes them as Arrow IPC or Parquet.
 
 use crate::engine::RunResult;
 use crate::error::{Error, Result};
@@ -16,12 +16,8 @@ use arrow::array::{
 };
 use arrow::buffer::NullBuffer;
 use arrow::datatypes::{DataType, Field, Schema};
-use arrow::ipc::writer::FileWriter;
 use arrow::record_batch::RecordBatch;
 use std::collections::HashMap;
-use std::fs::File;
-use std::io::BufWriter;
-use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use toml::Value;
 
@@ -275,133 +271,4 @@ fn in_plane_columns(plan: &Plan, results: &[RunResult], cols: &mut Vec<ArrayRef>
         DataType::UInt32,
     )?);
     Ok(())
-}
-
-/// Rows per record batch of a result file (the last may be shorter), independent of how many
-/// runs each engine batch computes.
-pub const ROWS_PER_RECORD_BATCH: u64 = 16_384;
-
-/// An Arrow IPC file being written under `.NAME.partial` (hidden, so that readers of a dataset
-/// directory skip it), renamed to `NAME` by [`finish`](Self::finish).
-pub struct ArrowFile {
-    path: PathBuf,
-    partial: PathBuf,
-    writer: FileWriter<BufWriter<File>>,
-}
-
-impl ArrowFile {
-    /// Creates the temporary file now, so an unwritable location fails before any simulation.
-    pub fn create(path: &Path, schema: &Arc<Schema>) -> Result<ArrowFile> {
-        let mut name = std::ffi::OsString::from(".");
-        name.push(path.file_name().unwrap_or_default());
-        name.push(".partial");
-        let partial = path.with_file_name(name);
-        let file = File::create(&partial).map_err(|e| {
-            Error::input(
-                path,
-                format!(
-                    "cannot write the output file (argument `-o`): {e}; expected a writable path"
-                ),
-            )
-        })?;
-        let writer = FileWriter::try_new(BufWriter::new(file), schema)
-            .map_err(|e| Error::Run(format!("{}: {e}", path.display())))?;
-        Ok(ArrowFile {
-            path: path.to_path_buf(),
-            partial,
-            writer,
-        })
-    }
-
-    pub fn write(&mut self, batch: &RecordBatch) -> Result<()> {
-        self.writer
-            .write(batch)
-            .map_err(|e| Error::Run(format!("{}: writing results: {e}", self.partial.display())))
-    }
-
-    /// Closes the file and moves it to its final name.
-    pub fn finish(mut self) -> Result<()> {
-        let fail = |e: String| {
-            Error::Run(format!(
-                "{}: finishing results: {e}",
-                self.partial.display()
-            ))
-        };
-        self.writer.finish().map_err(|e| fail(e.to_string()))?;
-        let file = self.writer.into_inner().map_err(|e| fail(e.to_string()))?;
-        file.into_inner()
-            .map_err(|e| fail(e.to_string()))?
-            .sync_all()
-            .map_err(|e| fail(e.to_string()))?;
-        std::fs::rename(&self.partial, &self.path).map_err(|e| fail(e.to_string()))
-    }
-}
-
-/// Reads every record batch of an Arrow IPC file (tests and analysis).
-pub fn read_batches(path: &Path) -> Result<Vec<RecordBatch>> {
-    let file = File::open(path).map_err(|e| Error::input(path, format!("cannot read: {e}")))?;
-    let reader = arrow::ipc::reader::FileReader::try_new(file, None)
-        .map_err(|e| Error::input(path, format!("not an Arrow IPC file: {e}")))?;
-    reader
-        .collect::<std::result::Result<Vec<_>, _>>()
-        .map_err(|e| Error::input(path, e.to_string()))
-}
-
-/// The result files of `paths` (files, or directories whose `*.arrow` files are read in name
-/// order), keeping only the columns `keep` selects, as one table: a 10^7-row dataset read for a
-/// few columns needs only those columns' memory. Every file must have the first one's columns.
-pub fn read_columns(paths: &[PathBuf], keep: impl Fn(&str) -> bool) -> Result<RecordBatch> {
-    let mut files = Vec::new();
-    for p in paths {
-        if p.is_dir() {
-            let mut inside: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| Error::input(p, format!("cannot read the dataset directory: {e}")))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| f.extension().is_some_and(|x| x == "arrow"))
-                .collect();
-            inside.sort();
-            files.extend(inside);
-        } else {
-            files.push(p.clone());
-        }
-    }
-    let mut schema: Option<Arc<Schema>> = None;
-    let mut batches = Vec::new();
-    for f in &files {
-        let file = File::open(f).map_err(|e| Error::input(f, format!("cannot read: {e}")))?;
-        let full = arrow::ipc::reader::FileReader::try_new(&file, None)
-            .map_err(|e| Error::input(f, format!("not an Arrow IPC file: {e}")))?
-            .schema();
-        let projection: Vec<usize> = (0..full.fields().len())
-            .filter(|&i| keep(full.field(i).name()))
-            .collect();
-        let reader = arrow::ipc::reader::FileReader::try_new(&file, Some(projection.clone()))
-            .map_err(|e| Error::input(f, format!("not an Arrow IPC file: {e}")))?;
-        let s = Arc::new(
-            full.project(&projection)
-                .map_err(|e| Error::input(f, e.to_string()))?,
-        );
-        match &schema {
-            None => schema = Some(s.clone()),
-            Some(first) if first.fields() != s.fields() => {
-                return Err(Error::input(
-                    f,
-                    format!(
-                        "expected the columns of {} (the first file); the files belong to different studies",
-                        files[0].display()
-                    ),
-                ))
-            }
-            Some(_) => {}
-        }
-        for b in reader {
-            batches.push(b.map_err(|e| Error::input(f, e.to_string()))?);
-        }
-    }
-    let schema = schema.ok_or_else(|| Error::Input {
-        file: "command line".into(),
-        message: "expected at least one result file".into(),
-    })?;
-    arrow::compute::concat_batches(&schema, &batches)
-        .map_err(|e| Error::Run(format!("reading the dataset: {e}")))
 }

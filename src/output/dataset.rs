@@ -5,6 +5,7 @@
 //! side and any split gives the same parts.
 
 use crate::error::{Error, Result};
+use crate::output::file::{read_file, Format};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -35,6 +36,9 @@ pub struct Manifest {
     pub parts: BTreeMap<u64, u64>,
     /// Every part of the shard is written.
     pub complete: bool,
+    /// How the parts are stored (manifests from before Parquet parts hold Arrow IPC).
+    #[serde(default)]
+    pub format: Format,
 }
 
 /// The parts of shard `shard` of `shards` when `runs` runs go in parts of `part_runs`.
@@ -61,8 +65,8 @@ impl Manifest {
     }
 }
 
-pub fn part_path(dir: &Path, i: u64) -> PathBuf {
-    dir.join(format!("part-{i:06}.arrow"))
+pub fn part_path(dir: &Path, i: u64, format: Format) -> PathBuf {
+    dir.join(format!("part-{i:06}.{}", format.extension()))
 }
 
 pub fn manifest_path(dir: &Path, shard: u64, shards: u64) -> PathBuf {
@@ -92,20 +96,16 @@ pub fn write_manifest(path: &Path, m: &Manifest) -> Result<()> {
         .map_err(|e| Error::Run(format!("{}: writing the manifest: {e}", path.display())))
 }
 
-/// Whether part file `path` is whole: it opens as Arrow IPC and holds exactly the runs of
-/// `range`, in order (a truncated or foreign file is not).
+/// Whether part file `path` is whole: it opens in the format its name says and holds exactly
+/// the runs of `range`, in order (a truncated or foreign file is not).
 pub fn part_is_complete(path: &Path, range: &std::ops::Range<u64>) -> bool {
     use arrow::array::{Array, AsArray};
     use arrow::datatypes::UInt64Type;
-    let Ok(file) = std::fs::File::open(path) else {
-        return false;
-    };
-    let Ok(reader) = arrow::ipc::reader::FileReader::try_new(file, None) else {
+    let Ok((_, batches)) = read_file(path, |n| n == "run_id") else {
         return false;
     };
     let mut next = range.start;
-    for batch in reader {
-        let Ok(b) = batch else { return false };
+    for b in batches {
         let Some(ids) = b
             .column_by_name("run_id")
             .and_then(|c| c.as_primitive_opt::<UInt64Type>())

@@ -2,3 +2,4 @@
 
 pub mod arrow;
 pub mod dataset;
+pub mod file;

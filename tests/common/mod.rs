@@ -3,7 +3,7 @@
 
 use arrow::array::{Float64Array, StringArray, UInt32Array, UInt64Array};
 use arrow::record_batch::RecordBatch;
-use hydrogas::output::arrow::read_batches;
+use hydrogas::output::file::read_batches;
 use std::path::Path;
 use std::process::{Command, Output};
 

@@ -1,0 +1,284 @@
+//! Result files on disk, as Arrow IPC (Feather v2) or Parquet: written under a hidden temporary
+//! name (`.NAME.partial`, which readers of a dataset directory skip) and renamed when whole, so a
+//! file that looks complete is complete; read back for a projection of their columns.
+
+use crate::error::{Error, Result};
+use arrow::datatypes::Schema;
+use arrow::ipc::writer::FileWriter;
+use arrow::record_batch::RecordBatch;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::arrow::{ArrowWriter, ProjectionMask};
+use parquet::basic::Compression;
+use parquet::file::properties::WriterProperties;
+use parquet::format::KeyValue;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Rows per record batch of a result file (the last may be shorter), independent of how many
+/// runs each engine batch computes.
+pub const ROWS_PER_RECORD_BATCH: u64 = 16_384;
+
+/// Rows per Parquet row group: four record batches.
+pub const ROWS_PER_ROW_GROUP: u64 = 4 * ROWS_PER_RECORD_BATCH;
+
+/// How result rows are stored.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// Arrow IPC file (Feather v2): pyarrow, polars, DuckDB's arrow extension.
+    #[default]
+    Arrow,
+    /// Parquet, Snappy-compressed, in row groups of 65 536 rows: DuckDB, Spark, polars.
+    Parquet,
+}
+
+impl Format {
+    /// The file name extension of the format.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Arrow => "arrow",
+            Format::Parquet => "parquet",
+        }
+    }
+
+    /// The format a file name asks for: `.parquet` is Parquet, any other name Arrow IPC.
+    pub fn of_path(path: &Path) -> Format {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("parquet") => Format::Parquet,
+            _ => Format::Arrow,
+        }
+    }
+}
+
+enum Writer {
+    Arrow(Box<FileWriter<BufWriter<File>>>),
+    Parquet(Box<ArrowWriter<BufWriter<File>>>),
+}
+
+/// A result file being written under `.NAME.partial`, renamed to `NAME` by
+/// [`finish`](Self::finish). Dropped unfinished (an error, an interrupted run), it removes its
+/// temporary file.
+pub struct ResultFile {
+    path: PathBuf,
+    partial: PathBuf,
+    writer: Option<Writer>,
+}
+
+impl ResultFile {
+    /// A file in the format its name asks for ([`Format::of_path`]).
+    pub fn create(path: &Path, schema: &Arc<Schema>) -> Result<ResultFile> {
+        ResultFile::create_as(path, schema, Format::of_path(path))
+    }
+
+    /// Creates the temporary file now, so an unwritable location fails before any simulation.
+    pub fn create_as(path: &Path, schema: &Arc<Schema>, format: Format) -> Result<ResultFile> {
+        let mut name = std::ffi::OsString::from(".");
+        name.push(path.file_name().unwrap_or_default());
+        name.push(".partial");
+        let partial = path.with_file_name(name);
+        let file = File::create(&partial).map_err(|e| {
+            Error::input(
+                path,
+                format!(
+                    "cannot write the output file (argument `-o`): {e}; expected a writable path"
+                ),
+            )
+        })?;
+        let fail = |e: String| Error::Run(format!("{}: {e}", path.display()));
+        let out = BufWriter::new(file);
+        let writer = match format {
+            Format::Arrow => Writer::Arrow(Box::new(
+                FileWriter::try_new(out, schema).map_err(|e| fail(e.to_string()))?,
+            )),
+            Format::Parquet => {
+                // The schema's metadata (study, parameters, engine) also as Parquet key-value
+                // metadata, for readers that do not decode the embedded Arrow schema.
+                let mut metadata: Vec<KeyValue> = schema
+                    .metadata()
+                    .iter()
+                    .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+                    .collect();
+                metadata.sort_by(|a, b| a.key.cmp(&b.key));
+                let props = WriterProperties::builder()
+                    .set_compression(Compression::SNAPPY)
+                    .set_max_row_group_size(ROWS_PER_ROW_GROUP as usize)
+                    .set_key_value_metadata(Some(metadata))
+                    .build();
+                Writer::Parquet(Box::new(
+                    ArrowWriter::try_new(out, schema.clone(), Some(props))
+                        .map_err(|e| fail(e.to_string()))?,
+                ))
+            }
+        };
+        Ok(ResultFile {
+            path: path.to_path_buf(),
+            partial,
+            writer: Some(writer),
+        })
+    }
+
+    pub fn write(&mut self, batch: &RecordBatch) -> Result<()> {
+        let fail =
+            |e: String| Error::Run(format!("{}: writing results: {e}", self.partial.display()));
+        match self.writer.as_mut() {
+            Some(Writer::Arrow(w)) => w.write(batch).map_err(|e| fail(e.to_string())),
+            Some(Writer::Parquet(w)) => w.write(batch).map_err(|e| fail(e.to_string())),
+            None => Err(fail("the file is already finished".into())),
+        }
+    }
+
+    /// Closes the file, syncs it to disk and moves it to its final name.
+    pub fn finish(mut self) -> Result<()> {
+        let fail = |e: String| {
+            Error::Run(format!(
+                "{}: finishing results: {e}",
+                self.partial.display()
+            ))
+        };
+        let out = match self.writer.take() {
+            Some(Writer::Arrow(mut w)) => {
+                w.finish().map_err(|e| fail(e.to_string()))?;
+                w.into_inner().map_err(|e| fail(e.to_string()))?
+            }
+            Some(Writer::Parquet(w)) => w.into_inner().map_err(|e| fail(e.to_string()))?,
+            None => return Err(fail("the file is already finished".into())),
+        };
+        let done = out
+            .into_inner()
+            .map_err(|e| fail(e.to_string()))
+            .and_then(|f| f.sync_all().map_err(|e| fail(e.to_string())))
+            .and_then(|_| {
+                std::fs::rename(&self.partial, &self.path).map_err(|e| fail(e.to_string()))
+            });
+        if done.is_err() {
+            let _ = std::fs::remove_file(&self.partial);
+        }
+        done
+    }
+}
+
+impl Drop for ResultFile {
+    fn drop(&mut self) {
+        if self.writer.take().is_some() {
+            let _ = std::fs::remove_file(&self.partial);
+        }
+    }
+}
+
+/// The columns of one result file that `keep` selects, with the file's schema projected to
+/// them; the format is told by the name ([`Format::of_path`]).
+pub fn read_file(
+    path: &Path,
+    keep: impl Fn(&str) -> bool,
+) -> Result<(Arc<Schema>, Vec<RecordBatch>)> {
+    let file = File::open(path).map_err(|e| Error::input(path, format!("cannot read: {e}")))?;
+    let bad = |e: String| Error::input(path, e);
+    match Format::of_path(path) {
+        Format::Arrow => {
+            let not_ipc = |e: arrow::error::ArrowError| bad(format!("not an Arrow IPC file: {e}"));
+            let full = arrow::ipc::reader::FileReader::try_new(&file, None)
+                .map_err(not_ipc)?
+                .schema();
+            let projection: Vec<usize> = (0..full.fields().len())
+                .filter(|&i| keep(full.field(i).name()))
+                .collect();
+            let schema = Arc::new(full.project(&projection).map_err(|e| bad(e.to_string()))?);
+            let reader = arrow::ipc::reader::FileReader::try_new(&file, Some(projection))
+                .map_err(not_ipc)?;
+            let batches = reader
+                .collect::<std::result::Result<Vec<_>, _>>()
+                .map_err(|e| bad(e.to_string()))?;
+            Ok((schema, batches))
+        }
+        Format::Parquet => {
+            let not_parquet =
+                |e: parquet::errors::ParquetError| bad(format!("not a Parquet file: {e}"));
+            let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(not_parquet)?;
+            let full = builder.schema().clone();
+            let projection: Vec<usize> = (0..full.fields().len())
+                .filter(|&i| keep(full.field(i).name()))
+                .collect();
+            let schema = Arc::new(full.project(&projection).map_err(|e| bad(e.to_string()))?);
+            let mask = ProjectionMask::roots(builder.parquet_schema(), projection);
+            let reader = builder
+                .with_projection(mask)
+                .with_batch_size(ROWS_PER_RECORD_BATCH as usize)
+                .build()
+                .map_err(not_parquet)?;
+            let batches = reader
+                .collect::<std::result::Result<Vec<_>, _>>()
+                .map_err(|e| bad(e.to_string()))?;
+            Ok((schema, batches))
+        }
+    }
+}
+
+/// Every record batch of a result file, all columns (tests and analysis).
+pub fn read_batches(path: &Path) -> Result<Vec<RecordBatch>> {
+    read_file(path, |_| true).map(|(_, b)| b)
+}
+
+/// Whether `path` names a result file a dataset directory may hold.
+fn is_result_file(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e == Format::Arrow.extension() || e == Format::Parquet.extension())
+}
+
+/// The result files of `paths` (files, or directories whose `*.arrow` and `*.parquet` files are
+/// read in name order), keeping only the columns `keep` selects, as one table: a 10^7-row
+/// dataset read for a few columns needs only those columns' memory. Every file must have the
+/// first one's columns.
+pub fn read_columns(paths: &[PathBuf], keep: impl Fn(&str) -> bool) -> Result<RecordBatch> {
+    let mut files = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            let mut inside: Vec<PathBuf> = std::fs::read_dir(p)
+                .map_err(|e| Error::input(p, format!("cannot read the dataset directory: {e}")))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| is_result_file(f))
+                .collect();
+            inside.sort();
+            files.extend(inside);
+        } else {
+            files.push(p.clone());
+        }
+    }
+    let mut schema: Option<Arc<Schema>> = None;
+    let mut batches = Vec::new();
+    for f in &files {
+        let (s, b) = read_file(f, &keep)?;
+        match &schema {
+            None => schema = Some(s),
+            Some(first) if first.fields() != s.fields() => {
+                return Err(Error::input(
+                    f,
+                    format!(
+                        "expected the columns of {} (the first file); the files belong to different studies",
+                        files[0].display()
+                    ),
+                ))
+            }
+            Some(_) => {}
+        }
+        batches.extend(b);
+    }
+    let schema = schema.ok_or_else(|| Error::Input {
+        file: "command line".into(),
+        message: "expected at least one result file".into(),
+    })?;
+    arrow::compute::concat_batches(&schema, &batches)
+        .map_err(|e| Error::Run(format!("reading the dataset: {e}")))
+}
