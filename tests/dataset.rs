@@ -301,7 +301,7 @@ fn pyarrow_reads_a_dataset_with_its_schema() {
     ]);
     let check = r#"
 import sys, pyarrow as pa, pyarrow.dataset as ds
-t = ds.dataset(sys.argv[1], format="arrow").to_table()
+t = ds.dataset(sys.argv[1], format=sys.argv[2]).to_table()
 s = t.schema
 assert t.num_rows == 18, t.num_rows
 assert s.field("run_id").type == pa.uint64()
@@ -313,10 +313,39 @@ assert b"hydrogas.study" in s.metadata
 print("ok", t.num_rows, len(s))
 "#;
     let o = Command::new("python3")
-        .args(["-c", check, &out])
+        .args(["-c", check, &out, "arrow"])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The same dataset as Parquet parts, and a single Parquet file.
+    let out = format!("{}/pq/", dir.path().display());
+    let file = format!("{}/one.parquet", dir.path().display());
+    for o in [&out, &file] {
+        run_ok(&[
+            "run",
+            &study("passive_vs_semiactive.toml"),
+            "-o",
+            o,
+            "--format",
+            "parquet",
+            "--part-runs",
+            "7",
+            "--backend",
+            "cpu",
+            "-q",
+        ]);
+    }
+    for o in [&out, &file] {
+        let r = Command::new("python3")
+            .args(["-c", check, o, "parquet"])
+            .output()
+            .unwrap();
+        assert!(
+            r.status.success(),
+            "{o}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+    }
 }
 
 #[test]
@@ -366,4 +395,43 @@ fn batch_logs_get_plain_progress_lines_and_quiet_gets_none() {
         "-q",
     ]);
     assert!(!String::from_utf8_lossy(&o.stderr).contains("progress:"));
+}
+
+/// A location that fills up while results are written (here a file-size limit, `ulimit -f`,
+/// with SIGXFSZ ignored so that the write fails as on a full disk) ends the run with exit 1 and
+/// a message naming the file, and leaves nothing that looks like results.
+#[cfg(unix)]
+#[test]
+fn a_full_location_fails_clearly_and_leaves_no_part() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = study("paper_csky_sweep.toml");
+    let bin = env!("CARGO_BIN_EXE_hydrogas");
+    for (out, extra) in [("p.arrow", ""), ("ds/", "--part-runs 100")] {
+        let target = dir.path().join(out);
+        let script = format!(
+            "ulimit -f 40; trap '' XFSZ; exec '{bin}' run '{s}' -o '{}' --backend cpu -q {extra}",
+            target.display()
+        );
+        let o = Command::new("sh").args(["-c", &script]).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{out}: {err}");
+        assert!(
+            err.contains("writing results") || err.contains("finishing results"),
+            "{err}"
+        );
+        assert!(
+            err.contains(".partial"),
+            "the message names the file: {err}"
+        );
+        let left: Vec<String> = std::fs::read_dir(if out.ends_with('/') {
+            target.clone()
+        } else {
+            dir.path().to_path_buf()
+        })
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.') || n.starts_with("part-") || n.ends_with(".arrow"))
+        .collect();
+        assert!(left.is_empty(), "{out}: {left:?}");
+    }
 }
