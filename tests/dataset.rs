@@ -3,25 +3,9 @@
 
 mod common;
 
-use common::{hydrogas, run_ok, study};
+use common::{hydrogas, parts, run_ok, study};
 use std::path::Path;
 use std::process::Command;
-
-fn parts(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "arrow"))
-        .map(|p| {
-            (
-                p.file_name().unwrap().to_string_lossy().into_owned(),
-                std::fs::read(&p).unwrap(),
-            )
-        })
-        .collect();
-    v.sort();
-    v
-}
 
 fn all_rows(path: &Path) -> arrow::record_batch::RecordBatch {
     hydrogas::output::file::read_columns(&[path.to_path_buf()], |_| true).unwrap()
@@ -272,34 +256,76 @@ fn the_sbatch_example_runs_as_a_slurm_array_would() {
     );
 }
 
-#[test]
-fn pyarrow_reads_a_dataset_with_its_schema() {
+/// Whether python3 can import `module`; with HYDROGAS_REQUIRE_PYTHON_READERS=1 (set by CI) a
+/// missing module fails the test instead of skipping it.
+fn python_has(module: &str) -> bool {
     let have = Command::new("python3")
-        .args(["-c", "import pyarrow"])
+        .args(["-c", &format!("import {module}")])
         .status()
         .is_ok_and(|s| s.success());
     if !have {
         assert!(
-            std::env::var("HYDROGAS_REQUIRE_PYARROW").as_deref() != Ok("1"),
-            "HYDROGAS_REQUIRE_PYARROW=1 but python3 cannot import pyarrow"
+            std::env::var("HYDROGAS_REQUIRE_PYTHON_READERS").as_deref() != Ok("1"),
+            "HYDROGAS_REQUIRE_PYTHON_READERS=1 but python3 cannot import {module}"
         );
-        eprintln!("skipped: python3 with pyarrow is not installed (pip install pyarrow)");
+        eprintln!("skipped: python3 cannot import {module} (pip install {module})");
+    }
+    have
+}
+
+/// Runs a Python check on each result location, with its format as the second argument.
+fn python_check(script: &str, locations: &[(&str, &str)]) {
+    for (path, format) in locations {
+        let o = Command::new("python3")
+            .args(["-c", script, path, format])
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{path} ({format}): {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
+
+/// The passive-vs-semi-active study (18 runs) as Arrow and Parquet datasets of 7-run parts and
+/// as a single Parquet file, under `dir`.
+fn python_inputs(dir: &Path) -> Vec<(String, &'static str)> {
+    let locations = vec![
+        (format!("{}/ds/", dir.display()), "arrow"),
+        (format!("{}/pq/", dir.display()), "parquet"),
+        (format!("{}/one.parquet", dir.display()), "parquet"),
+    ];
+    let s = study("passive_vs_semiactive.toml");
+    for (o, format) in &locations {
+        let mut args = vec![
+            "run",
+            &s,
+            "-o",
+            o,
+            "--format",
+            format,
+            "--backend",
+            "cpu",
+            "-q",
+        ];
+        if o.ends_with('/') {
+            args.extend(["--part-runs", "7"]);
+        }
+        run_ok(&args);
+    }
+    locations
+}
+
+#[test]
+fn pyarrow_and_polars_read_datasets_with_their_schema() {
+    if !(python_has("pyarrow") && python_has("polars")) {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let out = format!("{}/ds/", dir.path().display());
-    run_ok(&[
-        "run",
-        &study("passive_vs_semiactive.toml"),
-        "-o",
-        &out,
-        "--part-runs",
-        "7",
-        "--backend",
-        "cpu",
-        "-q",
-    ]);
-    let check = r#"
+    let inputs = python_inputs(dir.path());
+    let locations: Vec<(&str, &str)> = inputs.iter().map(|(p, f)| (p.as_str(), *f)).collect();
+    let pyarrow = r#"
 import sys, pyarrow as pa, pyarrow.dataset as ds
 t = ds.dataset(sys.argv[1], format=sys.argv[2]).to_table()
 s = t.schema
@@ -310,42 +336,22 @@ assert s.field("accel_wk_rms_mps2").type == pa.float64()
 assert s.field("variant").type == pa.string()
 assert sorted(t.column("run_id").to_pylist()) == list(range(18))
 assert b"hydrogas.study" in s.metadata
-print("ok", t.num_rows, len(s))
 "#;
-    let o = Command::new("python3")
-        .args(["-c", check, &out, "arrow"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    // The same dataset as Parquet parts, and a single Parquet file.
-    let out = format!("{}/pq/", dir.path().display());
-    let file = format!("{}/one.parquet", dir.path().display());
-    for o in [&out, &file] {
-        run_ok(&[
-            "run",
-            &study("passive_vs_semiactive.toml"),
-            "-o",
-            o,
-            "--format",
-            "parquet",
-            "--part-runs",
-            "7",
-            "--backend",
-            "cpu",
-            "-q",
-        ]);
-    }
-    for o in [&out, &file] {
-        let r = Command::new("python3")
-            .args(["-c", check, o, "parquet"])
-            .output()
-            .unwrap();
-        assert!(
-            r.status.success(),
-            "{o}: {}",
-            String::from_utf8_lossy(&r.stderr)
-        );
-    }
+    python_check(pyarrow, &locations);
+    let polars = r#"
+import sys, polars as pl
+path, fmt = sys.argv[1], sys.argv[2]
+if path.endswith("/"):
+    path += "part-*." + fmt
+df = (pl.scan_ipc(path) if fmt == "arrow" else pl.scan_parquet(path)).collect()
+assert df.height == 18, df.height
+assert df.schema["run_id"] == pl.UInt64
+assert df.schema["status"] == pl.String
+assert df.schema["accel_wk_rms_mps2"] == pl.Float64
+assert sorted(df["run_id"].to_list()) == list(range(18))
+assert df.filter(pl.col("status") == "ok").height == 18
+"#;
+    python_check(polars, &locations);
 }
 
 #[test]

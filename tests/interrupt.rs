@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::study;
+use common::{parts, study};
 use hydrogas::output::dataset::{part_is_complete, read_manifest};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -48,27 +48,6 @@ fn hidden(dir: &Path) -> Vec<PathBuf> {
         .map(|e| e.unwrap().path())
         .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with('.'))
         .collect()
-}
-
-fn parts(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| {
-            p.file_name()
-                .unwrap()
-                .to_string_lossy()
-                .starts_with("part-")
-        })
-        .map(|p| {
-            (
-                p.file_name().unwrap().to_string_lossy().into_owned(),
-                std::fs::read(&p).unwrap(),
-            )
-        })
-        .collect();
-    v.sort();
-    v
 }
 
 fn dataset_args(out: &Path) -> Vec<String> {

@@ -4,7 +4,7 @@
 mod common;
 
 use arrow::record_batch::RecordBatch;
-use common::{hydrogas, run_ok, study};
+use common::{hydrogas, parts, run_ok, study};
 use hydrogas::output::file::read_columns;
 use std::path::Path;
 
@@ -24,22 +24,6 @@ fn assert_same_rows(a: &RecordBatch, b: &RecordBatch) {
             f.name()
         );
     }
-}
-
-fn parts(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "parquet"))
-        .map(|p| {
-            (
-                p.file_name().unwrap().to_string_lossy().into_owned(),
-                std::fs::read(&p).unwrap(),
-            )
-        })
-        .collect();
-    v.sort();
-    v
 }
 
 #[test]
