@@ -1,5 +1,6 @@
 //! The `hydrogas` command line: raw arguments → validated plan → the work (ripgrep's shape).
-//! Exit status: 0 success, 1 the work failed, 2 bad input.
+//! Exit status: 0 success, 1 the work failed, 2 bad input, 128 + the signal for a run stopped
+//! by SIGINT or SIGTERM.
 
 mod cli;
 

@@ -4,7 +4,7 @@
 
 use hydrogas::engine::cpu::{run_range, Prepared};
 use hydrogas::engine::gpu::GpuEngine;
-use hydrogas::engine::RunResult;
+use hydrogas::engine::{run_batch, Engine, RunResult};
 use hydrogas::metrics::comfort::COMFORT_METRICS;
 use hydrogas::metrics::FLOAT_METRICS;
 use hydrogas::study::plan::Plan;
@@ -222,7 +222,6 @@ fn oversized_bank_plan(limit_bytes: u64) -> Plan {
 
 #[test]
 fn a_failed_gpu_batch_is_an_error_or_under_auto_a_cpu_batch() {
-    use hydrogas::engine::{run_batch, Engine};
     let Some(gpu) = engine() else { return };
     let limit = hydrogas::engine::gpu::adapters()
         .iter()
@@ -244,7 +243,8 @@ fn a_failed_gpu_batch_is_an_error_or_under_auto_a_cpu_batch() {
         &prepared,
         Some(&prepared),
         0..plan.runs(),
-        true
+        true,
+        &|| false,
     )
     .is_err());
     let Engine::Gpu(gpu, _) = strict else {
@@ -258,7 +258,43 @@ fn a_failed_gpu_batch_is_an_error_or_under_auto_a_cpu_batch() {
         Some(&prepared),
         0..plan.runs(),
         true,
+        &|| false,
     )
     .unwrap();
     assert_eq!(fell_back, run_range(&plan, &prepared, 0..plan.runs()));
+}
+
+/// A stop request is seen before every dispatch: the batch ends after the dispatches already
+/// made, and under `auto` a stopped batch is not handed to the CPU engine.
+#[test]
+fn a_stop_request_ends_a_gpu_batch_between_dispatches() {
+    let Some(gpu) = engine() else { return };
+    let plan = plan("paper_csky_sweep.toml");
+    let prepared = Prepared::<f32>::new(&plan);
+    let asked = std::cell::Cell::new(0u32);
+    let stop_after_two = || {
+        asked.set(asked.get() + 1);
+        asked.get() > 2
+    };
+    let e = gpu
+        .run_range_until(&plan, &prepared, 0..plan.runs(), &stop_after_two)
+        .unwrap_err();
+    assert!(matches!(e, hydrogas::engine::gpu::GpuError::Stopped), "{e}");
+    assert_eq!(
+        asked.get(),
+        3,
+        "asked before each of the two dispatches and the third"
+    );
+    let auto = Engine::Gpu(Box::new(gpu), true);
+    let e = run_batch(
+        &plan,
+        &auto,
+        &prepared,
+        Some(&prepared),
+        0..plan.runs(),
+        true,
+        &|| true,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("stopped"), "{e}");
 }

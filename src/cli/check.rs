@@ -70,13 +70,8 @@ pub fn check(study_path: &Path, precision: Precision, threads: Option<usize>) ->
     let mut total_steps: u64 = 0;
     let (mut min_steps, mut max_steps) = (u32::MAX, 0);
     for id in 0..plan.runs() {
-        let ix = plan.run_index(id);
-        if let DesignState::Ready(model, _) = &plan.designs[ix.design_id as usize].state {
-            let s = plan.steps(
-                model,
-                &plan.terrains[ix.terrain_id as usize].terrain,
-                plan.speeds_kmh[ix.speed_index],
-            );
+        let s = plan.run_steps(id);
+        if s > 0 {
             total_steps += s as u64;
             min_steps = min_steps.min(s);
             max_steps = max_steps.max(s);

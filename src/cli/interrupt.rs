@@ -1,6 +1,7 @@
 //! Ctrl-C (SIGINT) and SIGTERM (what Slurm, Kubernetes and AWS Batch send before they kill a
-//! job) during `run`: the first signal asks the run to stop at the next batch boundary, where
-//! the part in flight is discarded and every finished part kept; a second one ends the process
+//! job) during `run`: the first signal asks the run to stop at the next batch boundary (on a
+//! GPU, before the next dispatch), where the part in flight is discarded and every finished
+//! part kept; a second one ends the process
 //! at once with 128 + the signal (its temporary file stays hidden, and `--resume` redoes it).
 
 use hydrogas::error::{Error, Result};
@@ -30,6 +31,11 @@ impl Interrupt {
             signal_hook::flag::register_usize(sig, signal.clone(), sig as usize).map_err(fail)?;
         }
         Ok(Interrupt { signal })
+    }
+
+    /// Whether a stop signal has arrived.
+    pub fn raised(&self) -> bool {
+        self.signal.load(Ordering::SeqCst) != 0
     }
 
     /// The error to stop with, once a stop signal has arrived.

@@ -56,7 +56,8 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
-        /// Runs per batch written to the file (default: 4096 on the CPU, up to 262144 on a GPU).
+        /// Runs per engine batch (default: on the CPU up to 4096 runs and 10^8 run-steps, on a GPU
+        /// up to 262144 runs).
         #[arg(long)]
         batch_runs: Option<u64>,
         /// No summary on stderr.

@@ -55,10 +55,23 @@ pub fn run(
             precision: "f32".into(),
         },
     };
-    let batch_runs = batch_runs.unwrap_or(match &engine {
-        Engine::Cpu => 4096,
-        Engine::Gpu(g, _) => g.max_batch_runs().min(1 << 18),
-    });
+    let batch = match (batch_runs, &engine) {
+        (Some(runs), _) => Batch {
+            runs,
+            run_steps: u64::MAX,
+            min_runs: 1,
+        },
+        (None, Engine::Cpu) => Batch {
+            runs: 4096,
+            run_steps: CPU_BATCH_RUN_STEPS,
+            min_runs: 16 * pool.current_num_threads() as u64,
+        },
+        (None, Engine::Gpu(g, _)) => Batch {
+            runs: g.max_batch_runs().min(1 << 18),
+            run_steps: u64::MAX,
+            min_runs: 1,
+        },
+    };
     let start = Instant::now();
     let todo = match &dataset {
         None => plan.runs(),
@@ -72,7 +85,7 @@ pub fn run(
         plan: &plan,
         path: output,
         provenance: &provenance,
-        batch_runs,
+        batch,
         engine: &engine,
         quiet,
         dataset: dataset.as_ref(),
@@ -347,12 +360,40 @@ impl Progress {
     }
 }
 
+/// Run-steps a default CPU batch stops at (about 4 s on two cores at 2.6e7 run-steps/s): long
+/// runs make small batches, so progress and a stop signal are seen every few seconds.
+const CPU_BATCH_RUN_STEPS: u64 = 100_000_000;
+
+/// How many runs one engine batch takes: up to `runs`, and no more once it holds `run_steps`
+/// run-steps and at least `min_runs` runs (enough for every CPU thread's lanes).
+#[derive(Clone, Copy)]
+struct Batch {
+    runs: u64,
+    run_steps: u64,
+    min_runs: u64,
+}
+
+impl Batch {
+    /// The end of the batch that starts at run `first`, at most `end`.
+    fn end(&self, plan: &Plan, first: u64, end: u64) -> u64 {
+        let (mut last, mut steps) = (first, 0u64);
+        while last < end
+            && last - first < self.runs
+            && (steps < self.run_steps || last - first < self.min_runs)
+        {
+            steps += plan.run_steps(last) as u64;
+            last += 1;
+        }
+        last.max((first + 1).min(end))
+    }
+}
+
 /// Where and how a study's runs are written.
 struct Output<'a> {
     plan: &'a Plan,
     path: &'a Path,
     provenance: &'a Provenance,
-    batch_runs: u64,
+    batch: Batch,
     engine: &'a Engine,
     quiet: bool,
     dataset: Option<&'a DatasetArgs>,
@@ -387,7 +428,7 @@ impl<R: CpuPrecision> Job<'_, R> {
         let mut counts = Summary::new();
         while first < runs.end {
             self.out.interrupt.check()?;
-            let last = (first + self.out.batch_runs).min(runs.end);
+            let last = self.out.batch.end(plan, first, runs.end);
             let results = run_batch(
                 plan,
                 self.out.engine,
@@ -395,7 +436,11 @@ impl<R: CpuPrecision> Job<'_, R> {
                 self.prepared_f32.as_ref(),
                 first..last,
                 self.out.quiet,
-            )?;
+                &|| self.out.interrupt.raised(),
+            );
+            // A stop signal wins over whatever the batch returned (a GPU batch abandoned for it).
+            self.out.interrupt.check()?;
+            let results = results?;
             self.out.progress.tick(results.len() as u64);
             counts.runs += results.len() as u64;
             for r in &results {

@@ -37,6 +37,9 @@ pub enum GpuError {
     DeviceLost(String),
     #[error("GPU error: {0}")]
     Other(String),
+    /// The caller asked the batch to stop (between dispatches).
+    #[error("stopped before the batch finished")]
+    Stopped,
 }
 
 /// One run as the shader sees it (`RunSpec` in `quarter_car_main.wgsl`).
@@ -399,12 +402,24 @@ impl GpuEngine {
         prepared: &Prepared<f32>,
         runs: Range<u64>,
     ) -> Result<Vec<RunResult>, GpuError> {
+        self.run_range_until(plan, prepared, runs, &|| false)
+    }
+
+    /// [`run_range`](Self::run_range), abandoned with [`GpuError::Stopped`] as soon as `stop`
+    /// says so: it is asked before every dispatch, so a long batch stops within one chunk.
+    pub fn run_range_until(
+        &self,
+        plan: &Plan,
+        prepared: &Prepared<f32>,
+        runs: Range<u64>,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Vec<RunResult>, GpuError> {
         match plan.model() {
             ModelKind::QuarterCar => {
-                self.run_model::<QuarterCarGpu>(&self.quarter_car, plan, prepared, runs)
+                self.run_model::<QuarterCarGpu>(&self.quarter_car, plan, prepared, runs, stop)
             }
             ModelKind::InPlane => {
-                self.run_model::<InPlaneGpu>(&self.in_plane, plan, prepared, runs)
+                self.run_model::<InPlaneGpu>(&self.in_plane, plan, prepared, runs, stop)
             }
         }
     }
@@ -415,6 +430,7 @@ impl GpuEngine {
         plan: &Plan,
         prepared: &Prepared<f32>,
         runs: Range<u64>,
+        stop: &dyn Fn() -> bool,
     ) -> Result<Vec<RunResult>, GpuError> {
         let bank = TerrainBank::new(prepared);
         let bank_bytes = std::mem::size_of_val(bank.z_m.as_slice()) as u64;
@@ -429,7 +445,7 @@ impl GpuEngine {
         let mut first = runs.start;
         while first < runs.end {
             let last = (first + batch).min(runs.end);
-            out.extend(self.run_batch::<M>(pipeline, plan, prepared, &bank, first..last)?);
+            out.extend(self.run_batch::<M>(pipeline, plan, prepared, &bank, first..last, stop)?);
             first = last;
         }
         Ok(out)
@@ -442,6 +458,7 @@ impl GpuEngine {
         prepared: &Prepared<f32>,
         bank: &TerrainBank,
         runs: Range<u64>,
+        stop: &dyn Fn() -> bool,
     ) -> Result<Vec<RunResult>, GpuError> {
         let n = (runs.end - runs.start) as usize;
         let first_design = plan.run_index(runs.start).design_id;
@@ -559,6 +576,9 @@ impl GpuEngine {
             ],
         });
         for _ in 0..max_steps.div_ceil(chunk_steps) {
+            if stop() {
+                return Err(GpuError::Stopped);
+            }
             let mut encoder = self.device.create_command_encoder(&Default::default());
             {
                 let mut pass = encoder.begin_compute_pass(&Default::default());

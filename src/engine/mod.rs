@@ -62,7 +62,9 @@ pub enum Engine {
 }
 
 /// Runs one batch on the chosen engine. Under `auto` a GPU failure (device lost, out of memory,
-/// a run cut short) reruns the batch on the CPU engine with a warning on stderr.
+/// a run cut short) reruns the batch on the CPU engine with a warning on stderr. `stop` is asked
+/// between GPU dispatches; when it says so the batch is abandoned with an error (the caller
+/// says why). CPU batches run whole: the caller keeps them short.
 pub fn run_batch<R: cpu::CpuPrecision>(
     plan: &crate::study::plan::Plan,
     engine: &Engine,
@@ -70,24 +72,33 @@ pub fn run_batch<R: cpu::CpuPrecision>(
     prepared_f32: Option<&cpu::Prepared<f32>>,
     runs: std::ops::Range<u64>,
     quiet: bool,
+    stop: &dyn Fn() -> bool,
 ) -> crate::error::Result<Vec<RunResult>> {
     match (engine, prepared_f32) {
-        (Engine::Gpu(g, fallback), Some(p32)) => match g.run_range(plan, p32, runs.clone()) {
-            Ok(r) => Ok(r),
-            Err(e) if *fallback => {
-                if !quiet {
-                    eprintln!(
-                        "warning: {e}; runs {}..{} rerun on the CPU engine",
-                        runs.start, runs.end
-                    );
+        (Engine::Gpu(g, fallback), Some(p32)) => {
+            match g.run_range_until(plan, p32, runs.clone(), stop) {
+                Ok(r) => Ok(r),
+                Err(gpu::GpuError::Stopped) => Err(crate::error::Error::Run(format!(
+                    "runs {}..{}: {}",
+                    runs.start,
+                    runs.end,
+                    gpu::GpuError::Stopped
+                ))),
+                Err(e) if *fallback => {
+                    if !quiet {
+                        eprintln!(
+                            "warning: {e}; runs {}..{} rerun on the CPU engine",
+                            runs.start, runs.end
+                        );
+                    }
+                    Ok(cpu::run_range(plan, prepared, runs))
                 }
-                Ok(cpu::run_range(plan, prepared, runs))
+                Err(e) => Err(crate::error::Error::Run(format!(
+                    "{}: {e}",
+                    g.adapter.label()
+                ))),
             }
-            Err(e) => Err(crate::error::Error::Run(format!(
-                "{}: {e}",
-                g.adapter.label()
-            ))),
-        },
+        }
         _ => Ok(cpu::run_range(plan, prepared, runs)),
     }
 }

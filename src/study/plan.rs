@@ -515,4 +515,17 @@ impl Plan {
     pub fn steps(&self, model: &Model, terrain: &Terrain, speed_kmh: f64) -> u32 {
         (self.duration_s(model, terrain, speed_kmh) / model.simulation.dt_s).ceil() as u32
     }
+
+    /// RK4 steps of run `run_id` (0 for a design that is not simulated).
+    pub fn run_steps(&self, run_id: u64) -> u32 {
+        let ix = self.run_index(run_id);
+        match &self.designs[ix.design_id as usize].state {
+            DesignState::Ready(model, _) => self.steps(
+                model,
+                &self.terrains[ix.terrain_id as usize].terrain,
+                self.speeds_kmh[ix.speed_index],
+            ),
+            _ => 0,
+        }
+    }
 }
