@@ -237,31 +237,31 @@ fn a_failed_gpu_batch_is_an_error_or_under_auto_a_cpu_batch() {
     let e = gpu.run_range(&plan, &prepared, 0..plan.runs()).unwrap_err();
     assert!(e.to_string().contains("storage binding limit"), "{e}");
     let strict = Engine::Gpu(Box::new(gpu), false);
-    assert!(run_batch(
-        &plan,
-        &strict,
-        &prepared,
-        Some(&prepared),
-        0..plan.runs(),
-        true,
-        &|| false,
-    )
-    .is_err());
+    assert!(whole_batch(&plan, &strict, &prepared, &|| false).is_err());
     let Engine::Gpu(gpu, _) = strict else {
         unreachable!()
     };
     let auto = Engine::Gpu(gpu, true);
-    let fell_back = run_batch(
-        &plan,
-        &auto,
-        &prepared,
-        Some(&prepared),
+    let fell_back = whole_batch(&plan, &auto, &prepared, &|| false).unwrap();
+    assert_eq!(fell_back, run_range(&plan, &prepared, 0..plan.runs()));
+}
+
+/// The plan's runs as one batch of `engine`, quietly.
+fn whole_batch(
+    plan: &Plan,
+    engine: &Engine,
+    prepared: &Prepared<f32>,
+    stop: &dyn Fn() -> bool,
+) -> hydrogas::error::Result<Vec<RunResult>> {
+    run_batch(
+        plan,
+        engine,
+        prepared,
+        Some(prepared),
         0..plan.runs(),
         true,
-        &|| false,
+        stop,
     )
-    .unwrap();
-    assert_eq!(fell_back, run_range(&plan, &prepared, 0..plan.runs()));
 }
 
 /// A stop request is seen before every dispatch: the batch ends after the dispatches already
@@ -286,15 +286,6 @@ fn a_stop_request_ends_a_gpu_batch_between_dispatches() {
         "asked before each of the two dispatches and the third"
     );
     let auto = Engine::Gpu(Box::new(gpu), true);
-    let e = run_batch(
-        &plan,
-        &auto,
-        &prepared,
-        Some(&prepared),
-        0..plan.runs(),
-        true,
-        &|| true,
-    )
-    .unwrap_err();
+    let e = whole_batch(&plan, &auto, &prepared, &|| true).unwrap_err();
     assert!(e.to_string().contains("stopped"), "{e}");
 }
