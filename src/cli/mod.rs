@@ -43,7 +43,7 @@ pub enum Backend {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Run a study and write one row per run to an Arrow IPC file.
+    /// Run a study and write one row per run to an Arrow IPC or Parquet file or dataset.
     Run {
         study: PathBuf,
         /// Output file (Arrow IPC, or Parquet for `.parquet`), or a dataset directory `DIR/`.
@@ -166,7 +166,8 @@ enum Command {
         /// Columns to group by, comma-separated.
         #[arg(long, value_delimiter = ',', default_value = "design_id")]
         by: Vec<String>,
-        /// Output Arrow IPC file of every group and every metric's statistics.
+        /// Output file of every group and every metric's statistics (Arrow IPC, or Parquet for
+        /// `.parquet`).
         #[arg(short, long)]
         output: Option<PathBuf>,
         /// Metrics shown in the printed table, comma-separated.
@@ -216,7 +217,8 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
-    /// Export one terrain case as the engines see it: an Arrow file of x_m, z_m and
+    /// Export one terrain case as the engines see it: a file (Arrow IPC, or Parquet for
+    /// `.parquet`) of x_m, z_m and
     /// z_bridged_m (the track-bridged profile of the in-plane model), optionally an SVG plot.
     Terrain {
         study: PathBuf,
@@ -233,7 +235,7 @@ enum Command {
     /// linearised stiffness, natural frequency and critical damping at static.
     Characteristics {
         study: PathBuf,
-        /// Output Arrow IPC file of the curves.
+        /// Output file of the curves (Arrow IPC, or Parquet for `.parquet`).
         #[arg(short, long)]
         output: PathBuf,
         /// Also draw the curves to this SVG file.

@@ -291,7 +291,7 @@ impl Summary {
     }
 }
 
-/// Progress on stderr: on a terminal one line redrawn after every batch (runs done, runs/s,
+/// Progress on stderr: on a terminal a bar redrawn after every batch (runs done, runs/s,
 /// time left); otherwise (a batch log) a plain line at most every `every_s` seconds. Nothing
 /// with `--quiet`.
 pub struct Progress {
@@ -345,18 +345,36 @@ impl Progress {
         } else {
             f64::INFINITY
         };
+        let fraction = done as f64 / total as f64;
         let line = format!(
-            "progress: {done}/{total} runs ({:.1} %), {rate:.1} runs/s, {left:.0} s left",
-            100.0 * done as f64 / total as f64
+            "progress: {done}/{total} runs ({:.1} %), {rate:.1} runs/s, {} left",
+            100.0 * fraction,
+            duration_label(left)
         );
         if self.terminal {
-            eprint!("\r{line}   ");
+            const WIDTH: usize = 30;
+            let filled = ((fraction.clamp(0.0, 1.0) * WIDTH as f64) as usize).min(WIDTH);
+            let bar = format!("[{}{}]", "#".repeat(filled), ".".repeat(WIDTH - filled));
+            eprint!("\r{bar} {line}   ");
             if done >= total {
                 eprintln!();
             }
         } else {
             eprintln!("{line}");
         }
+    }
+}
+
+/// A time span for people: `42 s`, `12 min 05 s`, `3 h 07 min`.
+fn duration_label(s: f64) -> String {
+    if !s.is_finite() {
+        return "unknown time".into();
+    }
+    let s = s.round() as u64;
+    match s {
+        0..60 => format!("{s} s"),
+        60..3600 => format!("{} min {:02} s", s / 60, s % 60),
+        _ => format!("{} h {:02} min", s / 3600, (s % 3600) / 60),
     }
 }
 
@@ -592,4 +610,18 @@ fn write_dataset<R: CpuPrecision>(
     }
     manifest.complete = true;
     write_manifest(&mpath, &manifest)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::duration_label;
+
+    #[test]
+    fn time_left_reads_in_seconds_minutes_or_hours() {
+        assert_eq!(duration_label(42.4), "42 s");
+        assert_eq!(duration_label(59.6), "1 min 00 s");
+        assert_eq!(duration_label(725.0), "12 min 05 s");
+        assert_eq!(duration_label(11_220.0), "3 h 07 min");
+        assert_eq!(duration_label(f64::INFINITY), "unknown time");
+    }
 }
