@@ -361,6 +361,18 @@ impl Default for Pid {
     }
 }
 
+/// How a spectral course's bin amplitudes are drawn (its phases are always uniform).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Amplitudes {
+    /// A_k = sqrt(2 G_d(n_k) Δn): each realisation's periodogram is the target PSD.
+    #[default]
+    Deterministic,
+    /// A_k = sqrt(2 G_d(n_k) Δn) · sqrt(−ln U_k), U_k uniform on (0, 1]: Rayleigh amplitudes with
+    /// E[A_k²] = 2 G_d(n_k) Δn, so the profile is Gaussian and its power in each bin exponential.
+    Random,
+}
+
 /// `[terrain]`: the course (DESIGN §3.5). Amplitude convention: `amplitude_m` of `sine` is the
 /// semi-amplitude (z = A sin 2πx/λ, peak-to-peak 2A); the `height_m` of every other shape is the
 /// crest height above the flat (peak-to-trough).
@@ -422,10 +434,14 @@ pub enum Terrain {
     /// ISO 8608:2016 (A 16e-6 m³, ×4 per class to H 262 144e-6 m³); `gd_n0_m3` gives a custom one.
     /// The profile fades in and out over `fade_m` (raised cosine) to meet the flat lead-in/out.
     /// Sweep `realisation` (an index, unused otherwise) for several realisations of one spectrum:
-    /// each terrain case draws its own phases.
+    /// each terrain case draws its own phases. `amplitudes`: `deterministic` (default; every
+    /// bin carries exactly its PSD, ISO 8608's sum of sinusoids) or `random` (Rayleigh
+    /// amplitudes, a Gaussian process whose realisations scatter as real roads of the class do).
     Iso8608 {
         #[serde(default)]
         realisation: u32,
+        #[serde(default)]
+        amplitudes: Amplitudes,
         #[serde(default)]
         class: Option<String>,
         #[serde(default)]
@@ -1002,6 +1018,7 @@ impl Terrain {
             }
             Terrain::Iso8608 {
                 realisation: _,
+                amplitudes: _,
                 class,
                 gd_n0_m3,
                 waviness,

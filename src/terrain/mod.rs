@@ -2,7 +2,7 @@
 //! spacing and read by linear interpolation; the road's vertical rate is speed × local slope.
 
 use crate::real::{Real, Scalar};
-use crate::study::spec::Terrain;
+use crate::study::spec::{Amplitudes, Terrain};
 use std::f64::consts::PI;
 
 pub mod measured;
@@ -372,11 +372,14 @@ fn section_grid(length_m: f64, spacing_m: f64) -> (usize, f64) {
 /// The random section of a spectral course (`iso8608`, `rms-elevation`) before fading, at
 /// `spacing_m`: the inverse real FFT of amplitudes sqrt(2 G_d(n_k) Δn) at n_k = k/(N spacing)
 /// inside [n_min, n_max] with uniform random phases, so that its variance is Σ G_d(n_k) Δn ≈
-/// ∫ G_d dn over the band. G_d(n) = G_d(n0) (n/n0)^−w; an `rms-elevation` course takes the
+/// ∫ G_d dn over the band; with `amplitudes = "random"` each amplitude is also scaled by a
+/// Rayleigh factor sqrt(−ln U) (random amplitude and phase: a Gaussian profile), the same variance on
+/// average. G_d(n) = G_d(n0) (n/n0)^−w; an `rms-elevation` course takes the
 /// G_d(n0) whose bins above the 60 ft high-pass sum to rms².
 pub fn random_section(t: &Terrain, spacing_m: f64, seed: u64) -> Vec<f64> {
-    let (g0, waviness, n_min, n_max, length_m) = match t {
+    let (g0, waviness, n_min, n_max, length_m, amplitudes) = match t {
         Terrain::Iso8608 {
+            amplitudes,
             class,
             gd_n0_m3,
             waviness,
@@ -396,6 +399,7 @@ pub fn random_section(t: &Terrain, spacing_m: f64, seed: u64) -> Vec<f64> {
             *n_min_cycles_per_m,
             *n_max_cycles_per_m,
             *length_m,
+            *amplitudes,
         ),
         Terrain::RmsElevation {
             rms_m,
@@ -420,6 +424,7 @@ pub fn random_section(t: &Terrain, spacing_m: f64, seed: u64) -> Vec<f64> {
                 *n_min_cycles_per_m,
                 *n_max_cycles_per_m,
                 *length_m,
+                Amplitudes::Deterministic,
             )
         }
         _ => return Vec::new(),
@@ -435,7 +440,11 @@ pub fn random_section(t: &Terrain, spacing_m: f64, seed: u64) -> Vec<f64> {
         if k == 0 || k == n / 2 || nk < n_min || nk > n_max {
             continue;
         }
-        let amplitude = (2.0 * g0 * (nk / ISO8608_N0_CYCLES_PER_M).powf(-waviness) * dn).sqrt();
+        let mut amplitude = (2.0 * g0 * (nk / ISO8608_N0_CYCLES_PER_M).powf(-waviness) * dn).sqrt();
+        if amplitudes == Amplitudes::Random {
+            // 1 − U lies in (0, 1]: its logarithm is finite.
+            amplitude *= (-(1.0 - rng.next_f64()).ln()).sqrt();
+        }
         // c2r gives x_j = Σ_k 2 Re(X_k e^{2πijk/N}) over 0 < k < N/2: X_k = A_k/2 e^{iφ_k}.
         *bin = realfft::num_complex::Complex::from_polar(0.5 * amplitude, phase);
     }
