@@ -54,6 +54,10 @@ const COUNT_RELATIVE: f64 = 1e-3;
 /// with the trajectory's last-bit divergence more than an rms does. Measured on the precharge
 /// robustness study (4608 runs of a switching valve over rough roads): 6.7e-4 at most.
 const EXTREME_RELATIVE: f64 = 1e-3;
+/// Absorbed power is a mean square (of the Pradko–Lee filtered acceleration), so the same
+/// signal difference moves it twice as much, relatively, as an rms. Measured on the precharge
+/// study's random-amplitude roads: 1.07e-4 on one run of 4608, where its a_w rms moved 2.9e-5.
+const MEAN_SQUARE_RELATIVE: f64 = 2.0 * PARITY_RELATIVE;
 const STATION_COUNT_ABSOLUTE: f64 = 2e-3;
 
 /// Largest relative difference per metric; panics on any status difference or tolerance miss.
@@ -129,8 +133,10 @@ fn compare(gpu: &[RunResult], cpu: &[RunResult]) -> Vec<(&'static str, f64)> {
                 || name == "sws_used_fraction"
                 || name == "mtvv_mps2"
                 || name == "crest_factor";
+            let mean_square = name == "absorbed_power_w";
             let ok = rel <= PARITY_RELATIVE
                 || d <= PARITY_ABSOLUTE
+                || (mean_square && rel <= MEAN_SQUARE_RELATIVE)
                 || (extreme && rel <= EXTREME_RELATIVE)
                 || (counted && (d <= 2.0 / samples + 1e-12 || rel <= COUNT_RELATIVE));
             assert!(
