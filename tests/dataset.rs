@@ -441,3 +441,39 @@ fn a_full_location_fails_clearly_and_leaves_no_part() {
         assert!(left.is_empty(), "{out}: {left:?}");
     }
 }
+
+/// Analysing a dataset whose shards have not all finished warns, naming what is missing; the
+/// warning goes once the last shard is written.
+#[test]
+fn an_incomplete_dataset_is_analysed_with_a_warning_naming_the_missing_parts() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = study("paper_csky_sweep.toml");
+    let ds = format!("{}/ds/", dir.path().display());
+    let shard = |k: &str| {
+        run_ok(&[
+            "run",
+            &s,
+            "-o",
+            &ds,
+            "--part-runs",
+            "20",
+            "--shard",
+            k,
+            "--backend",
+            "cpu",
+            "-q",
+        ])
+    };
+    shard("0/3");
+    shard("2/3");
+    let o = run_ok(&["summarize", &ds, "--by", "speed_kmh"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("incomplete dataset: 7 of 10 parts written (126 of 186 runs, 67.7 %)")
+            && err.contains("missing parts 1, 4, 7 of shard 1/3"),
+        "{err}"
+    );
+    shard("1/3");
+    let o = run_ok(&["summarize", &ds, "--by", "speed_kmh"]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("incomplete"));
+}

@@ -446,3 +446,18 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         } => characteristics::characteristics(&study, &output, plot.as_deref()),
     }
 }
+
+/// The rows of result files and dataset directories for an analysis
+/// ([`hydrogas::output::file::read_columns`]), with a
+/// warning on stderr for each dataset that is not whole, naming what it lacks.
+pub fn read_results(
+    paths: &[PathBuf],
+    keep: impl Fn(&str) -> bool,
+) -> Result<arrow::record_batch::RecordBatch> {
+    for p in paths.iter().filter(|p| p.is_dir()) {
+        if let Some(w) = hydrogas::output::dataset::missing_parts(p)? {
+            eprintln!("warning: {}: {w}", p.display());
+        }
+    }
+    hydrogas::output::file::read_columns(paths, keep)
+}

@@ -8,7 +8,7 @@ use hydrogas::analysis::filter::Expr;
 use hydrogas::analysis::pareto::{analyse, minimisation_values, Analysis, Objective};
 use hydrogas::analysis::summary::{cell, group_rows, is_factor, is_metric, summarize};
 use hydrogas::error::{Error, Result};
-use hydrogas::output::file::{read_columns, ResultFile};
+use hydrogas::output::file::ResultFile;
 use hydrogas::plot::{front_chart, write_svg, FrontGroup};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -96,7 +96,7 @@ pub fn pareto(a: Args) -> Result<()> {
     let mut needed: Vec<String> = objectives.iter().map(|o| o.column.clone()).collect();
     needed.extend(a.by.map(str::to_string));
     needed.extend(filter.iter().flat_map(|f| f.columns()));
-    let table = read_columns(a.datasets, |n| carried(n) || needed.iter().any(|c| c == n))?;
+    let table = super::read_results(a.datasets, |n| carried(n) || needed.iter().any(|c| c == n))?;
     for c in &needed {
         if table.column_by_name(c).is_none() {
             return Err(cli(format!("`{c}` is not a column of the dataset")));

@@ -6,7 +6,6 @@ use hydrogas::analysis::filter::Expr;
 use hydrogas::analysis::pareto::{minimisation_values, Objective};
 use hydrogas::analysis::summary::{cell, group_rows};
 use hydrogas::error::{Error, Result};
-use hydrogas::output::file::read_columns;
 use hydrogas::plot::{line_chart, write_svg, Series};
 use std::path::{Path, PathBuf};
 
@@ -29,7 +28,7 @@ pub fn sweep(
     let mut needed = vec![x.to_string(), y.to_string(), "status".to_string()];
     needed.extend(by.map(str::to_string));
     needed.extend(filter.iter().flat_map(|f| f.columns()));
-    let table = read_columns(datasets, |n| needed.iter().any(|c| c == n))?;
+    let table = super::read_results(datasets, |n| needed.iter().any(|c| c == n))?;
     for c in needed.iter().filter(|c| c.as_str() != "status") {
         if table.column_by_name(c).is_none() {
             return Err(cli(format!("`{c}` is not a column of the dataset")));

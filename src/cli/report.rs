@@ -8,7 +8,6 @@ use super::run::run_log_path;
 use hydrogas::analysis::pareto::{analyse, minimisation_values, Objective};
 use hydrogas::analysis::summary::{group_rows, is_factor};
 use hydrogas::error::{Error, Result};
-use hydrogas::output::file::read_columns;
 use std::collections::BTreeSet;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -28,7 +27,7 @@ fn distinct(table: &arrow::record_batch::RecordBatch, name: &str) -> usize {
 }
 
 pub fn report(dataset: &Path, output: &Path) -> Result<()> {
-    let table = read_columns(&[dataset.to_path_buf()], |_| true)?;
+    let table = super::read_results(&[dataset.to_path_buf()], |_| true)?;
     let meta = table.schema().metadata().clone();
     let name = meta
         .get("hydrogas.study_name")
@@ -54,6 +53,15 @@ pub fn report(dataset: &Path, output: &Path) -> Result<()> {
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{0}</title>\n<style>body{{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}}table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}}pre{{background:#f6f6f6;padding:1em;overflow:auto}}</style></head><body>\n<h1>{0}</h1>\n",
         escape(&name)
     );
+    if dataset.is_dir() {
+        if let Some(w) = hydrogas::output::dataset::missing_parts(dataset)? {
+            let _ = writeln!(
+                h,
+                "<p style=\"color:#a00\"><strong>Warning:</strong> {}</p>",
+                escape(&w)
+            );
+        }
+    }
     // Size and run time.
     let status: Vec<String> = (0..table.num_rows())
         .map(|i| value(&table, "status", i))

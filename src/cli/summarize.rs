@@ -2,7 +2,7 @@
 
 use hydrogas::analysis::summary::{cell, summarize as summary_table, STATISTICS};
 use hydrogas::error::{Error, Result};
-use hydrogas::output::file::{read_columns, ResultFile};
+use hydrogas::output::file::ResultFile;
 use std::path::{Path, PathBuf};
 
 pub fn summarize(
@@ -13,7 +13,7 @@ pub fn summarize(
     rows: usize,
 ) -> Result<()> {
     // Files or dataset directories, every column (the statistics cover all metrics).
-    let table = read_columns(datasets, |_| true)?;
+    let table = super::read_results(datasets, |_| true)?;
     let summary = summary_table(&table, by)?;
     for m in metrics {
         if summary.column_by_name(&format!("{m}_mean")).is_none() {

@@ -204,3 +204,56 @@ pub fn shard(
     }
     Ok((k, n))
 }
+
+/// What a dataset directory still lacks, as a sentence for a warning: the parts that no shard's
+/// manifest records as finished, with the shards they belong to. `None` for a whole dataset, or
+/// for a directory without manifests (not written by `run`).
+pub fn missing_parts(dir: &Path) -> Result<Option<String>> {
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| Error::input(dir, format!("cannot read the dataset directory: {e}")))?;
+    let mut manifests = Vec::new();
+    for e in entries.filter_map(|e| e.ok()) {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with("_manifest-") && name.ends_with(".json") {
+            if let Some(m) = read_manifest(&e.path())? {
+                manifests.push(m);
+            }
+        }
+    }
+    let Some(first) = manifests.first() else {
+        return Ok(None);
+    };
+    let parts = first.runs.div_ceil(first.part_runs);
+    let done: std::collections::BTreeSet<u64> = manifests
+        .iter()
+        .flat_map(|m| m.parts.keys().copied())
+        .filter(|&i| part_path(dir, i, first.format).exists())
+        .collect();
+    let lacking: Vec<u64> = (0..parts).filter(|i| !done.contains(i)).collect();
+    if lacking.is_empty() {
+        return Ok(None);
+    }
+    let runs_done: u64 = done
+        .iter()
+        .map(|&i| first.part_range(i).count() as u64)
+        .sum();
+    let listed: Vec<String> = lacking.iter().take(8).map(|i| i.to_string()).collect();
+    let mut shards: Vec<u64> = lacking.iter().map(|i| i % first.shards).collect();
+    shards.sort_unstable();
+    shards.dedup();
+    let shards: Vec<String> = shards
+        .iter()
+        .map(|k| format!("{k}/{}", first.shards))
+        .collect();
+    Ok(Some(format!(
+        "incomplete dataset: {} of {parts} parts written ({runs_done} of {} runs, {:.1} %); missing part{} {}{} of shard{} {}; finish it with `run --resume` (and the same --shard)",
+        done.len(),
+        first.runs,
+        100.0 * runs_done as f64 / first.runs.max(1) as f64,
+        if lacking.len() == 1 { "" } else { "s" },
+        listed.join(", "),
+        if lacking.len() > listed.len() { ", …" } else { "" },
+        if shards.len() == 1 { "" } else { "s" },
+        shards.join(", ")
+    )))
+}
