@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{hydrogas, parts, run_ok, study};
+use common::{hydrogas, parts, run_cpu, run_ok, study};
 use std::path::Path;
 use std::process::Command;
 
@@ -16,15 +16,7 @@ fn slurm_array_shards_give_the_rows_of_one_process() {
     let dir = tempfile::tempdir().unwrap();
     let s = study("paper_csky_sweep.toml");
     let single = dir.path().join("single.arrow");
-    run_ok(&[
-        "run",
-        &s,
-        "-o",
-        single.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "-q",
-    ]);
+    run_cpu(&s, single.to_str().unwrap(), &[]);
     let one = dir.path().join("one");
     run_ok(&[
         "run",
@@ -186,7 +178,7 @@ fn bad_locations_and_shards_fail_clearly_without_a_part() {
     assert!(!dir.path().join("d").join("part-000000.arrow").exists());
     // A directory of another study is refused.
     let ds = format!("{}/other/", dir.path().display());
-    run_ok(&["run", &s, "-o", &ds, "--backend", "cpu", "-q"]);
+    run_cpu(&s, &ds, &[]);
     let o = hydrogas(&[
         "run",
         &study("passive_vs_semiactive.toml"),
@@ -449,21 +441,7 @@ fn an_incomplete_dataset_is_analysed_with_a_warning_naming_the_missing_parts() {
     let dir = tempfile::tempdir().unwrap();
     let s = study("paper_csky_sweep.toml");
     let ds = format!("{}/ds/", dir.path().display());
-    let shard = |k: &str| {
-        run_ok(&[
-            "run",
-            &s,
-            "-o",
-            &ds,
-            "--part-runs",
-            "20",
-            "--shard",
-            k,
-            "--backend",
-            "cpu",
-            "-q",
-        ])
-    };
+    let shard = |k: &str| run_cpu(&s, &ds, &["--part-runs", "20", "--shard", k]);
     shard("0/3");
     shard("2/3");
     let o = run_ok(&["summarize", &ds, "--by", "speed_kmh"]);

@@ -3,7 +3,7 @@
 mod common;
 
 use arrow::array::{Array, BooleanArray};
-use common::{f64_col, hydrogas, paper_runs, run_ok, study, table, u32_col, u64_col};
+use common::{f64_col, hydrogas, paper_runs, run_cpu, run_ok, study, table, u32_col, u64_col};
 use hydrogas::analysis::filter::Expr;
 use hydrogas::analysis::pareto::{crowding_distance, dominates, hypervolume, knee, ranks};
 use hydrogas::terrain::SplitMix64;
@@ -222,15 +222,7 @@ fn robust_fronts_rank_designs_by_their_statistic_over_realisations() {
     )
     .unwrap();
     let runs = dir.path().join("r.arrow");
-    run_ok(&[
-        "run",
-        s.to_str().unwrap(),
-        "-o",
-        runs.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "-q",
-    ]);
+    run_cpu(s.to_str().unwrap(), runs.to_str().unwrap(), &[]);
     let front = dir.path().join("f.arrow");
     run_ok(&[
         "pareto",

@@ -4,7 +4,7 @@
 mod common;
 
 use arrow::record_batch::RecordBatch;
-use common::{hydrogas, parts, run_ok, study};
+use common::{hydrogas, parts, run_cpu, run_ok, study};
 use hydrogas::output::file::read_columns;
 use std::path::Path;
 
@@ -34,24 +34,8 @@ fn a_parquet_file_holds_the_rows_types_and_metadata_of_the_arrow_file() {
         let s = study(name);
         let arrow = dir.path().join("r.arrow");
         let parquet = dir.path().join("r.parquet");
-        run_ok(&[
-            "run",
-            &s,
-            "-o",
-            arrow.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "-q",
-        ]);
-        run_ok(&[
-            "run",
-            &s,
-            "-o",
-            parquet.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "-q",
-        ]);
+        run_cpu(&s, arrow.to_str().unwrap(), &[]);
+        run_cpu(&s, parquet.to_str().unwrap(), &[]);
         assert_eq!(&std::fs::read(&parquet).unwrap()[..4], b"PAR1", "{name}");
         let (a, p) = (rows(&arrow), rows(&parquet));
         assert_same_rows(&a, &p);
@@ -68,17 +52,7 @@ fn a_parquet_file_holds_the_rows_types_and_metadata_of_the_arrow_file() {
         }
         // `--format` says the same as the name.
         let flagged = dir.path().join("f.parquet");
-        run_ok(&[
-            "run",
-            &s,
-            "-o",
-            flagged.to_str().unwrap(),
-            "--format",
-            "parquet",
-            "--backend",
-            "cpu",
-            "-q",
-        ]);
+        run_cpu(&s, flagged.to_str().unwrap(), &["--format", "parquet"]);
         assert_eq!(
             std::fs::read(&flagged).unwrap(),
             std::fs::read(&parquet).unwrap()
@@ -105,15 +79,7 @@ fn parquet_datasets_are_byte_stable_across_shards_batches_and_threads_and_resume
     let dir = tempfile::tempdir().unwrap();
     let s = study("paper_csky_sweep.toml");
     let single = dir.path().join("single.arrow");
-    run_ok(&[
-        "run",
-        &s,
-        "-o",
-        single.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "-q",
-    ]);
+    run_cpu(&s, single.to_str().unwrap(), &[]);
     let run = |out: &Path, extra: &[&str]| {
         let target = format!("{}/", out.display());
         let mut args = vec![
@@ -185,19 +151,7 @@ fn pareto_and_summarize_read_parquet_as_they_read_arrow() {
     let mut outputs = Vec::new();
     for format in ["arrow", "parquet"] {
         let ds = format!("{}/{format}/", dir.path().display());
-        run_ok(&[
-            "run",
-            &s,
-            "-o",
-            &ds,
-            "--format",
-            format,
-            "--part-runs",
-            "50",
-            "--backend",
-            "cpu",
-            "-q",
-        ]);
+        run_cpu(&s, &ds, &["--format", format, "--part-runs", "50"]);
         let front = dir.path().join(format!("front-{format}.arrow"));
         let pareto = run_ok(&[
             "pareto",

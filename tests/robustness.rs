@@ -4,7 +4,7 @@
 mod common;
 
 use arrow::array::Array;
-use common::{f64_col, hydrogas, run_ok, str_col, study, table, u64_col};
+use common::{f64_col, hydrogas, run_cpu, run_ok, str_col, study, table, u64_col};
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use std::path::Path;
@@ -91,15 +91,7 @@ fn summarize_gives_each_designs_statistics_over_its_realisations() {
     )
     .unwrap();
     let (runs, summary) = (dir.path().join("r.arrow"), dir.path().join("s.arrow"));
-    run_ok(&[
-        "run",
-        study_path.to_str().unwrap(),
-        "-o",
-        runs.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "-q",
-    ]);
+    run_cpu(study_path.to_str().unwrap(), runs.to_str().unwrap(), &[]);
     let out = run_ok(&[
         "summarize",
         runs.to_str().unwrap(),
@@ -170,28 +162,12 @@ fn sampled_studies_give_the_same_bytes_whatever_the_batches_and_threads() {
     let s = study_path.to_str().unwrap();
     let a = dir.path().join("a.arrow");
     let b = dir.path().join("b.arrow");
-    run_ok(&[
-        "run",
+    run_cpu(s, a.to_str().unwrap(), &[]);
+    run_cpu(
         s,
-        "-o",
-        a.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "-q",
-    ]);
-    run_ok(&[
-        "run",
-        s,
-        "-o",
         b.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "-q",
-        "--threads",
-        "1",
-        "--batch-runs",
-        "4",
-    ]);
+        &["--threads", "1", "--batch-runs", "4"],
+    );
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
     let t = table(&a);
     assert_eq!(t.num_rows(), 21);
@@ -216,15 +192,7 @@ fn precharge_robustness_runs_end_to_end_on_the_cpu() {
         assert!(text.contains(line), "`{line}` missing from\n{text}");
     }
     let runs = dir.path().join("r.arrow");
-    run_ok(&[
-        "run",
-        &s,
-        "-o",
-        runs.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "-q",
-    ]);
+    run_cpu(&s, runs.to_str().unwrap(), &[]);
     let t = table(&runs);
     assert_eq!(t.num_rows(), 4608);
     let status = str_col(&t, "status");

@@ -33,6 +33,13 @@ pub fn run_ok(args: &[&str]) -> Output {
     out
 }
 
+/// `hydrogas run STUDY -o OUT --backend cpu -q EXTRA…`, asserted to succeed.
+pub fn run_cpu(study: &str, out: &str, extra: &[&str]) -> Output {
+    let mut args = vec!["run", study, "-o", out, "--backend", "cpu", "-q"];
+    args.extend_from_slice(extra);
+    run_ok(&args)
+}
+
 pub fn table(path: &Path) -> RecordBatch {
     let batches = read_batches(path).unwrap();
     arrow::compute::concat_batches(&batches[0].schema(), &batches).unwrap()
