@@ -65,7 +65,7 @@ fn crossing(v0: f64, p0: f64, v1: f64, p1: f64, limit: f64) -> f64 {
 }
 
 /// The first crossing of `limit` along ascending `speeds` with their powers (None: a failed
-/// run): the bracketing index k (power[k − 1] < limit ≤ power[k]) or why there is none.
+/// run): the bracketing index k (power(k − 1) < limit ≤ power(k)) or why there is none.
 pub fn first_crossing(powers: &[Option<f64>], limit: f64) -> Result<usize, RideLimitStatus> {
     let mut k = None;
     for (i, p) in powers.iter().enumerate() {

@@ -369,7 +369,7 @@ pub enum Amplitudes {
     #[default]
     Deterministic,
     /// A_k = sqrt(2 G_d(n_k) Δn) · sqrt(−ln U_k), U_k uniform on (0, 1]: Rayleigh amplitudes with
-    /// E[A_k²] = 2 G_d(n_k) Δn, so the profile is Gaussian and its power in each bin exponential.
+    /// E(A_k²) = 2 G_d(n_k) Δn, so the profile is Gaussian and its power in each bin exponential.
     Random,
 }
 
