@@ -82,8 +82,8 @@ fn ctrl_c_keeps_finished_parts_discards_the_one_in_flight_and_resume_completes()
     assert!(status.success());
     let stopped = dir.path().join("stopped");
     let child = spawn(&dataset_args(&stopped));
-    // Once part 10 is whole, Ctrl-C: the run is inside a later part.
-    wait_for(&stopped.join("part-000010.arrow"));
+    // Once part 5 is whole, Ctrl-C: the run is inside a later part, with 18 parts to go.
+    wait_for(&stopped.join("part-000005.arrow"));
     signal(&child, "INT");
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
@@ -98,7 +98,7 @@ fn ctrl_c_keeps_finished_parts_discards_the_one_in_flight_and_resume_completes()
         .unwrap();
     assert!(!manifest.complete);
     let kept = parts(&stopped);
-    assert!(kept.len() >= 11 && kept.len() < 24, "{} parts", kept.len());
+    assert!(kept.len() >= 6 && kept.len() < 24, "{} parts", kept.len());
     assert_eq!(manifest.parts.len(), kept.len());
     for (&i, &rows) in &manifest.parts {
         let range = manifest.part_range(i);
@@ -114,7 +114,7 @@ fn ctrl_c_keeps_finished_parts_discards_the_one_in_flight_and_resume_completes()
     .unwrap();
     assert_eq!(log["interrupted_by"], "SIGINT");
     assert_eq!(log["runs_done"], 4 * kept.len() as u64);
-    eprintln!("SIGINT after part 10: {} of 24 parts kept", kept.len());
+    eprintln!("SIGINT after part 5: {} of 24 parts kept", kept.len());
     let mut resume = dataset_args(&stopped);
     resume.push("--resume".into());
     let status = Command::new(env!("CARGO_BIN_EXE_hydrogas"))
