@@ -203,6 +203,27 @@ fn array_range(script: &str) -> (u32, u32) {
     (a.trim().parse().unwrap(), b.trim().parse().unwrap())
 }
 
+/// PATH with the built binary's directory first, as an installed `hydrogas` would be found.
+fn path_with_hydrogas() -> String {
+    let bin_dir = Path::new(env!("CARGO_BIN_EXE_hydrogas")).parent().unwrap();
+    format!(
+        "{}:{}",
+        bin_dir.display(),
+        std::env::var("PATH").unwrap_or_default()
+    )
+}
+
+/// The dataset at `out` holds each of the paper sweep's 186 runs once, in order.
+fn assert_every_paper_run_once(out: &str) {
+    let rows = all_rows(Path::new(out));
+    assert_eq!(rows.num_rows(), 186);
+    let ids = common::u64_col(&rows, "run_id");
+    assert!(
+        (0..186).all(|i| ids.value(i) == i as u64),
+        "every run once, in order"
+    );
+}
+
 #[test]
 fn the_sbatch_example_runs_as_a_slurm_array_would() {
     let dir = tempfile::tempdir().unwrap();
@@ -210,15 +231,7 @@ fn the_sbatch_example_runs_as_a_slurm_array_would() {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/slurm/precharge_robustness.sbatch");
     let script = std::fs::read_to_string(&script_path).unwrap();
     let (first, last) = array_range(&script);
-    let bin_dir = Path::new(env!("CARGO_BIN_EXE_hydrogas"))
-        .parent()
-        .unwrap()
-        .to_path_buf();
-    let path = format!(
-        "{}:{}",
-        bin_dir.display(),
-        std::env::var("PATH").unwrap_or_default()
-    );
+    let path = path_with_hydrogas();
     let out = format!("{}/ds/", dir.path().display());
     // Each task as Slurm would start it (a small study in place of the full one).
     for id in first..=last {
@@ -239,13 +252,54 @@ fn the_sbatch_example_runs_as_a_slurm_array_would() {
             String::from_utf8_lossy(&o.stderr)
         );
     }
-    let rows = all_rows(Path::new(&out));
-    assert_eq!(rows.num_rows(), 186);
-    let ids = common::u64_col(&rows, "run_id");
+    assert_every_paper_run_once(&out);
+}
+
+/// The Kubernetes example: its command, run once per completion index as the Indexed Job's pods
+/// would run it (a small study in place of the full one), gives every run once; `--shards`
+/// matches `completions`.
+#[test]
+fn the_kubernetes_indexed_job_example_runs_as_its_pods_would() {
+    let dir = tempfile::tempdir().unwrap();
+    let yaml = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/kubernetes/precharge_robustness.yaml"),
+    )
+    .unwrap();
+    let field = |key: &str| -> String {
+        yaml.lines()
+            .find_map(|l| l.trim().strip_prefix(key))
+            .unwrap_or_else(|| panic!("`{key}` in the example"))
+            .trim()
+            .to_string()
+    };
+    assert_eq!(field("completionMode:"), "Indexed");
+    let completions: u32 = field("completions:").parse().unwrap();
+    let command = field("- exec hydrogas");
+    let command = format!("exec hydrogas {command}");
     assert!(
-        (0..186).all(|i| ids.value(i) == i as u64),
-        "every run once, in order"
+        command.contains(&format!("--shards {completions} ")),
+        "{command}"
     );
+    let path = path_with_hydrogas();
+    let out = format!("{}/ds/", dir.path().display());
+    for index in 0..completions {
+        let o = Command::new("sh")
+            .args(["-c", &command])
+            .env("PATH", &path)
+            .env("HYDROGAS_STUDY", study("paper_csky_sweep.toml"))
+            .env("HYDROGAS_OUT", &out)
+            .env("JOB_COMPLETION_INDEX", index.to_string())
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "index {index}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    assert_every_paper_run_once(&out);
+    let o = run_ok(&["summarize", &out]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("incomplete"));
 }
 
 /// Whether python3 can import `module`; with HYDROGAS_REQUIRE_PYTHON_READERS=1 (set by CI) a
