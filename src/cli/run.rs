@@ -430,8 +430,9 @@ struct Job<'a, R: CpuPrecision> {
 impl<R: CpuPrecision> Job<'_, R> {
     /// Runs `runs` and writes them to `output` (under a hidden `.NAME.partial` until finished), in record
     /// batches of a fixed size counted from the range's start, whatever the compute batch, so
-    /// that the bytes depend on the study and the range alone. A stop signal ends it before the
-    /// next batch, and the unfinished file is removed.
+    /// that the bytes depend on the study and the range alone. A writer thread turns each
+    /// engine batch into rows while the engine computes the next one. A stop signal ends it
+    /// before the next batch, and the unfinished file is removed.
     fn write_range(
         &self,
         output: &Path,
@@ -440,10 +441,38 @@ impl<R: CpuPrecision> Job<'_, R> {
     ) -> Result<()> {
         let plan = self.out.plan;
         let schema = schema(plan, self.out.provenance)?;
-        let mut file = ResultFile::create_as(output, &schema, self.out.format)?;
-        let (mut first, mut written) = (runs.start, runs.start);
-        let mut pending = Vec::new();
+        let file = ResultFile::create_as(output, &schema, self.out.format)?;
         let mut counts = Summary::new();
+        std::thread::scope(|scope| {
+            // One batch waits while the writer works on another: memory stays at two batches.
+            let (batches, received) = std::sync::mpsc::sync_channel::<Written>(1);
+            let writer = scope.spawn(move || write_rows(plan, &schema, file, runs.start, received));
+            let computed = self.compute(runs.clone(), &mut counts, &batches);
+            // The writer finishes the file only on `Written::End`; otherwise it is discarded.
+            if computed.is_ok() {
+                let _ = batches.send(Written::End);
+            }
+            drop(batches);
+            let wrote = writer
+                .join()
+                .unwrap_or_else(|_| Err(Error::Run("the result writer panicked".into())));
+            // A compute error (or a stop signal) explains a writer that stopped early.
+            computed.and(wrote)
+        })?;
+        counts.files = 1;
+        summary.add(&counts);
+        Ok(())
+    }
+
+    /// Computes `runs` batch by batch, counting them and handing each to the writer.
+    fn compute(
+        &self,
+        runs: std::ops::Range<u64>,
+        counts: &mut Summary,
+        batches: &std::sync::mpsc::SyncSender<Written>,
+    ) -> Result<()> {
+        let plan = self.out.plan;
+        let mut first = runs.start;
         while first < runs.end {
             self.out.interrupt.check()?;
             let last = self.out.batch.end(plan, first, runs.end);
@@ -469,22 +498,56 @@ impl<R: CpuPrecision> Job<'_, R> {
                     }
                 }
             }
-            pending.extend(results);
-            while pending.len() as u64 >= ROWS_PER_RECORD_BATCH
-                || (last == runs.end && !pending.is_empty())
-            {
-                let n = pending.len().min(ROWS_PER_RECORD_BATCH as usize);
-                file.write(&record_batch(plan, &schema, written, &pending[..n])?)?;
-                pending.drain(..n);
-                written += n as u64;
+            if batches.send(Written::Batch(results)).is_err() {
+                // The writer has stopped on an error, which it returns.
+                return Ok(());
             }
             first = last;
         }
-        file.finish()?;
-        counts.files = 1;
-        summary.add(&counts);
         Ok(())
     }
+}
+
+/// What the engine hands the writer thread.
+enum Written {
+    /// The next runs' results, in run order.
+    Batch(Vec<hydrogas::engine::RunResult>),
+    /// Every run is computed: finish the file.
+    End,
+}
+
+/// The writer thread: rows from `first_run` on, in record batches of
+/// [`ROWS_PER_RECORD_BATCH`], finished on [`Written::End`] and discarded if the channel closes
+/// without it.
+fn write_rows(
+    plan: &Plan,
+    schema: &std::sync::Arc<arrow::datatypes::Schema>,
+    mut file: ResultFile,
+    first_run: u64,
+    received: std::sync::mpsc::Receiver<Written>,
+) -> Result<()> {
+    let mut pending = Vec::new();
+    let mut written = first_run;
+    for message in received {
+        let end = match message {
+            Written::Batch(results) => {
+                pending.extend(results);
+                false
+            }
+            Written::End => true,
+        };
+        while pending.len() as u64 >= ROWS_PER_RECORD_BATCH || (end && !pending.is_empty()) {
+            let n = pending.len().min(ROWS_PER_RECORD_BATCH as usize);
+            file.write(&record_batch(plan, schema, written, &pending[..n])?)?;
+            pending.drain(..n);
+            written += n as u64;
+        }
+        if end {
+            return file.finish();
+        }
+    }
+    // The channel closed without `End`: the run stopped; dropping the file removes it.
+    Ok(())
 }
 
 fn write_all<R: CpuPrecision>(out: &Output, summary: &mut Summary) -> Result<()> {
