@@ -2,7 +2,7 @@
 
 use hydrogas::engine::cpu::{run_range, Prepared};
 use hydrogas::study::plan::Plan;
-use hydrogas::study::spec::Terrain;
+use hydrogas::study::spec::{Amplitudes, Terrain};
 use hydrogas::study::Study;
 use hydrogas::terrain::{detrended_rms_m, random_section, realisation_seed};
 use std::path::Path;
@@ -12,6 +12,7 @@ const SPACING_M: f64 = 0.02;
 fn rms_course(rms_m: f64, waviness: f64) -> Terrain {
     Terrain::RmsElevation {
         realisation: 0,
+        amplitudes: Amplitudes::Deterministic,
         rms_m,
         waviness,
         n_min_cycles_per_m: 0.01,
@@ -63,6 +64,51 @@ fn rms_elevation_courses_have_the_stated_detrended_rms() {
         }
     }
     eprintln!("largest relative error of the detrended rms: {worst:.2e}");
+}
+
+/// Random amplitudes on an NRMM course: every realisation keeps the stated detrended rms, while
+/// its bins' powers scatter about the deterministic spectrum as an exponential does (mean and
+/// variance 1 of the ratio; 8 realisations of the 3 978 bins from the 60 ft high-pass to 10
+/// cycles/m: standard errors 0.006 and 0.016). Rescaling each realisation to the exact rms
+/// moves both up by a few per cent (measured 1.031 and 1.105): a few long-wave bins carry most
+/// of the power, so the scale factor varies between realisations and its mean exceeds 1.
+#[test]
+fn random_amplitudes_keep_an_nrmm_courses_rms_and_scatter_its_spectrum() {
+    let power = |z: &[f64]| -> Vec<f64> {
+        let mut planner = realfft::RealFftPlanner::<f64>::new();
+        let r2c = planner.plan_fft_forward(z.len());
+        let mut input = z.to_vec();
+        let mut spectrum = r2c.make_output_vec();
+        r2c.process(&mut input, &mut spectrum).unwrap();
+        spectrum.iter().map(|x| x.norm_sqr()).collect()
+    };
+    let fixed = rms_course(0.0254, 2.0);
+    let mut random = fixed.clone();
+    if let Terrain::RmsElevation { amplitudes, .. } = &mut random {
+        *amplitudes = Amplitudes::Random;
+    }
+    let target = power(&random_section(&fixed, SPACING_M, 0));
+    let dn = 1.0 / 400.0; // the section's bin width: 1 / length
+    let mut ratios = Vec::new();
+    for seed in 0..8 {
+        let z = random_section(&random, SPACING_M, realisation_seed(5, seed));
+        let got = detrended_rms_m(&z, SPACING_M);
+        assert!((got / 0.0254 - 1.0).abs() < 1e-3, "seed {seed}: {got}");
+        let p = power(&z);
+        ratios.extend(
+            (0..p.len())
+                .filter(|&k| (1.0 / 18.288..=10.0).contains(&(k as f64 * dn)))
+                .map(|k| p[k] / target[k]),
+        );
+    }
+    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    let var = ratios.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (ratios.len() - 1) as f64;
+    eprintln!(
+        "{} bins: power / deterministic power mean {mean:.4}, variance {var:.4}",
+        ratios.len()
+    );
+    assert!((mean - 1.0).abs() < 0.05, "mean {mean}");
+    assert!((var - 1.0).abs() < 0.15, "variance {var}");
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {

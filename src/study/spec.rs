@@ -464,9 +464,13 @@ pub enum Terrain {
     /// of the profile after a 60 ft (18.288 m) high-pass (the "detrended" rms). The spectrum has
     /// the ISO 8608 shape (n/n0)^−w over [n_min, n_max], scaled so that every realisation's
     /// random section has exactly that detrended rms; phases, fade and lead-in/out as `iso8608`.
+    /// With `amplitudes = "random"` the bins' amplitudes are Rayleigh-distributed as for
+    /// `iso8608`, then scaled together so that each realisation keeps that detrended rms.
     RmsElevation {
         #[serde(default)]
         realisation: u32,
+        #[serde(default)]
+        amplitudes: Amplitudes,
         rms_m: f64,
         #[serde(default = "waviness")]
         waviness: f64,
@@ -1056,6 +1060,7 @@ impl Terrain {
             }
             Terrain::RmsElevation {
                 realisation: _,
+                amplitudes: _,
                 rms_m,
                 waviness,
                 n_min_cycles_per_m,

@@ -374,10 +374,13 @@ fn section_grid(length_m: f64, spacing_m: f64) -> (usize, f64) {
 /// inside [n_min, n_max] with uniform random phases, so that its variance is Σ G_d(n_k) Δn ≈
 /// ∫ G_d dn over the band; with `amplitudes = "random"` each amplitude is also scaled by a
 /// Rayleigh factor sqrt(−ln U) (random amplitude and phase: a Gaussian profile), the same variance on
-/// average. G_d(n) = G_d(n0) (n/n0)^−w; an `rms-elevation` course takes the
+/// average, and an `rms-elevation` course then rescales the whole spectrum so that its detrended
+/// rms stays exactly `rms_m`. G_d(n) = G_d(n0) (n/n0)^−w; an `rms-elevation` course takes the
 /// G_d(n0) whose bins above the 60 ft high-pass sum to rms².
 pub fn random_section(t: &Terrain, spacing_m: f64, seed: u64) -> Vec<f64> {
-    let (g0, waviness, n_min, n_max, length_m, amplitudes) = match t {
+    // `exact_rms`: an `rms-elevation` course's detrended rms, to which random amplitudes are
+    // rescaled so that every realisation keeps it.
+    let (g0, waviness, n_min, n_max, length_m, amplitudes, exact_rms) = match t {
         Terrain::Iso8608 {
             amplitudes,
             class,
@@ -400,9 +403,11 @@ pub fn random_section(t: &Terrain, spacing_m: f64, seed: u64) -> Vec<f64> {
             *n_max_cycles_per_m,
             *length_m,
             *amplitudes,
+            None,
         ),
         Terrain::RmsElevation {
             rms_m,
+            amplitudes,
             waviness,
             n_min_cycles_per_m,
             n_max_cycles_per_m,
@@ -424,7 +429,8 @@ pub fn random_section(t: &Terrain, spacing_m: f64, seed: u64) -> Vec<f64> {
                 *n_min_cycles_per_m,
                 *n_max_cycles_per_m,
                 *length_m,
-                Amplitudes::Deterministic,
+                *amplitudes,
+                Some(*rms_m),
             )
         }
         _ => return Vec::new(),
@@ -447,6 +453,20 @@ pub fn random_section(t: &Terrain, spacing_m: f64, seed: u64) -> Vec<f64> {
         }
         // c2r gives x_j = Σ_k 2 Re(X_k e^{2πijk/N}) over 0 < k < N/2: X_k = A_k/2 e^{iφ_k}.
         *bin = realfft::num_complex::Complex::from_polar(0.5 * amplitude, phase);
+    }
+    if let (Some(rms_m), Amplitudes::Random) = (exact_rms, amplitudes) {
+        // The bins above the 60 ft high-pass hold the detrended mean square Σ A_k²/2 = Σ 2|X_k|².
+        let high_pass = n_min.max(NRMM_HIGH_PASS_CYCLES_PER_M);
+        let mean_square: f64 = spectrum
+            .iter()
+            .enumerate()
+            .filter(|&(k, _)| k as f64 * dn >= high_pass)
+            .map(|(_, x)| 2.0 * x.norm_sqr())
+            .sum();
+        if mean_square > 0.0 {
+            let scale = rms_m / mean_square.sqrt();
+            spectrum.iter_mut().for_each(|x| *x *= scale);
+        }
     }
     let mut z = c2r.make_output_vec();
     c2r.process(&mut spectrum, &mut z)
