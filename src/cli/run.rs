@@ -563,16 +563,9 @@ fn write_all<R: CpuPrecision>(out: &Output, summary: &mut Summary) -> Result<()>
 }
 
 /// The format of the results: `--format`, else what a single file's name asks for
-/// ([`Format::of_path`]); a file named for the other format is refused.
+/// ([`Format::named`]); a file named for the other format is refused.
 fn output_format(output: &Path, flag: Option<Format>, dataset: bool) -> Result<Format> {
-    let named = output.extension().and_then(|e| e.to_str()).and_then(|e| {
-        match e.to_ascii_lowercase().as_str() {
-            "parquet" => Some(Format::Parquet),
-            "arrow" | "feather" | "ipc" => Some(Format::Arrow),
-            _ => None,
-        }
-    });
-    match (flag, named) {
+    match (flag, Format::named(output)) {
         (Some(f), Some(n)) if !dataset && f != n => Err(Error::Input {
             file: "command line".into(),
             message: format!(

@@ -53,12 +53,20 @@ impl Format {
         }
     }
 
-    /// The format a file name asks for: `.parquet` is Parquet, any other name Arrow IPC.
-    pub fn of_path(path: &Path) -> Format {
-        match path.extension().and_then(|e| e.to_str()) {
-            Some(e) if e.eq_ignore_ascii_case("parquet") => Format::Parquet,
-            _ => Format::Arrow,
+    /// The format a file name names: `.parquet`, or `.arrow` / `.feather` / `.ipc`; `None` for
+    /// any other name.
+    pub fn named(path: &Path) -> Option<Format> {
+        let e = path.extension()?.to_str()?.to_ascii_lowercase();
+        match e.as_str() {
+            "parquet" => Some(Format::Parquet),
+            "arrow" | "feather" | "ipc" => Some(Format::Arrow),
+            _ => None,
         }
+    }
+
+    /// The format a file name asks for: Parquet for `.parquet`, Arrow IPC for any other name.
+    pub fn of_path(path: &Path) -> Format {
+        Format::named(path).unwrap_or(Format::Arrow)
     }
 }
 
@@ -230,17 +238,10 @@ pub fn read_batches(path: &Path) -> Result<Vec<RecordBatch>> {
     read_file(path, |_| true).map(|(_, b)| b)
 }
 
-/// Whether `path` names a result file a dataset directory may hold.
-fn is_result_file(path: &Path) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e == Format::Arrow.extension() || e == Format::Parquet.extension())
-}
-
-/// The result files of `paths` (files, or directories whose `*.arrow` and `*.parquet` files are
-/// read in name order), keeping only the columns `keep` selects, as one table: a 10^7-row
-/// dataset read for a few columns needs only those columns' memory. Every file must have the
-/// first one's columns.
+/// The result files of `paths` (files, or directories whose result files — named for a
+/// [`Format`] — are read in name order), keeping only the columns `keep` selects, as one table:
+/// a 10^7-row dataset read for a few columns needs only those columns' memory. Every file must
+/// have the first one's columns.
 pub fn read_columns(paths: &[PathBuf], keep: impl Fn(&str) -> bool) -> Result<RecordBatch> {
     let mut files = Vec::new();
     for p in paths {
@@ -248,7 +249,7 @@ pub fn read_columns(paths: &[PathBuf], keep: impl Fn(&str) -> bool) -> Result<Re
             let mut inside: Vec<PathBuf> = std::fs::read_dir(p)
                 .map_err(|e| Error::input(p, format!("cannot read the dataset directory: {e}")))?
                 .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| is_result_file(f))
+                .filter(|f| Format::named(f).is_some())
                 .collect();
             inside.sort();
             files.extend(inside);
