@@ -58,17 +58,17 @@ pub fn run(
     let batch = match (batch_runs, &engine) {
         (Some(runs), _) => Batch {
             runs,
-            run_steps: u64::MAX,
+            run_steps: None,
             min_runs: 1,
         },
         (None, Engine::Cpu) => Batch {
             runs: 4096,
-            run_steps: CPU_BATCH_RUN_STEPS,
+            run_steps: Some(CPU_BATCH_RUN_STEPS),
             min_runs: 16 * pool.current_num_threads() as u64,
         },
         (None, Engine::Gpu(g, _)) => Batch {
             runs: g.max_batch_runs().min(1 << 18),
-            run_steps: u64::MAX,
+            run_steps: None,
             min_runs: 1,
         },
     };
@@ -382,27 +382,29 @@ fn duration_label(s: f64) -> String {
 /// runs make small batches, so progress and a stop signal are seen every few seconds.
 const CPU_BATCH_RUN_STEPS: u64 = 100_000_000;
 
-/// How many runs one engine batch takes: up to `runs`, and no more once it holds `run_steps`
-/// run-steps and at least `min_runs` runs (enough for every CPU thread's lanes).
+/// How many runs one engine batch takes: up to `runs`, and, with a `run_steps` cap, no more
+/// once it holds that many run-steps and at least `min_runs` runs (enough for every CPU
+/// thread's lanes).
 #[derive(Clone, Copy)]
 struct Batch {
     runs: u64,
-    run_steps: u64,
+    run_steps: Option<u64>,
     min_runs: u64,
 }
 
 impl Batch {
     /// The end of the batch that starts at run `first`, at most `end`.
     fn end(&self, plan: &Plan, first: u64, end: u64) -> u64 {
-        let (mut last, mut steps) = (first, 0u64);
-        while last < end
-            && last - first < self.runs
-            && (steps < self.run_steps || last - first < self.min_runs)
-        {
-            steps += plan.run_steps(last) as u64;
-            last += 1;
+        let last = (first + self.runs.max(1)).min(end);
+        let Some(cap) = self.run_steps else {
+            return last;
+        };
+        let (mut stop, mut steps) = (first, 0u64);
+        while stop < last && (steps < cap || stop - first < self.min_runs) {
+            steps += plan.run_steps(stop) as u64;
+            stop += 1;
         }
-        last.max((first + 1).min(end))
+        stop
     }
 }
 
@@ -526,6 +528,7 @@ fn write_rows(
     first_run: u64,
     received: std::sync::mpsc::Receiver<Written>,
 ) -> Result<()> {
+    let rows = ROWS_PER_RECORD_BATCH as usize;
     let mut pending = Vec::new();
     let mut written = first_run;
     for message in received {
@@ -536,12 +539,16 @@ fn write_rows(
             }
             Written::End => true,
         };
-        while pending.len() as u64 >= ROWS_PER_RECORD_BATCH || (end && !pending.is_empty()) {
-            let n = pending.len().min(ROWS_PER_RECORD_BATCH as usize);
-            file.write(&record_batch(plan, schema, written, &pending[..n])?)?;
-            pending.drain(..n);
-            written += n as u64;
+        // Whole record batches, and at the end the rest; what is left waits for the next batch
+        // (one drain per message, not one per record batch: a GPU batch holds 16 of them).
+        let mut from = 0;
+        while pending.len() - from >= rows || (end && from < pending.len()) {
+            let to = (from + rows).min(pending.len());
+            file.write(&record_batch(plan, schema, written, &pending[from..to])?)?;
+            written += (to - from) as u64;
+            from = to;
         }
+        pending.drain(..from);
         if end {
             return file.finish();
         }
