@@ -448,16 +448,19 @@ pub fn dispatch(cli: Cli) -> Result<()> {
 }
 
 /// The rows of result files and dataset directories for an analysis
-/// ([`hydrogas::output::file::read_columns`]), with a
-/// warning on stderr for each dataset that is not whole, naming what it lacks.
+/// ([`hydrogas::output::file::read_columns`]), and a warning for each dataset that is not
+/// whole, naming what it lacks (also printed on stderr).
 pub fn read_results(
     paths: &[PathBuf],
     keep: impl Fn(&str) -> bool,
-) -> Result<arrow::record_batch::RecordBatch> {
+) -> Result<(arrow::record_batch::RecordBatch, Vec<String>)> {
+    let mut warnings = Vec::new();
     for p in paths.iter().filter(|p| p.is_dir()) {
         if let Some(w) = hydrogas::output::dataset::missing_parts(p)? {
-            eprintln!("warning: {}: {w}", p.display());
+            let w = format!("{}: {w}", p.display());
+            eprintln!("warning: {w}");
+            warnings.push(w);
         }
     }
-    hydrogas::output::file::read_columns(paths, keep)
+    Ok((hydrogas::output::file::read_columns(paths, keep)?, warnings))
 }

@@ -96,7 +96,8 @@ pub fn pareto(a: Args) -> Result<()> {
     let mut needed: Vec<String> = objectives.iter().map(|o| o.column.clone()).collect();
     needed.extend(a.by.map(str::to_string));
     needed.extend(filter.iter().flat_map(|f| f.columns()));
-    let table = super::read_results(a.datasets, |n| carried(n) || needed.iter().any(|c| c == n))?;
+    let (table, _) =
+        super::read_results(a.datasets, |n| carried(n) || needed.iter().any(|c| c == n))?;
     for c in &needed {
         if table.column_by_name(c).is_none() {
             return Err(cli(format!("`{c}` is not a column of the dataset")));

@@ -28,7 +28,7 @@ pub fn sweep(
     let mut needed = vec![x.to_string(), y.to_string(), "status".to_string()];
     needed.extend(by.map(str::to_string));
     needed.extend(filter.iter().flat_map(|f| f.columns()));
-    let table = super::read_results(datasets, |n| needed.iter().any(|c| c == n))?;
+    let (table, _) = super::read_results(datasets, |n| needed.iter().any(|c| c == n))?;
     for c in needed.iter().filter(|c| c.as_str() != "status") {
         if table.column_by_name(c).is_none() {
             return Err(cli(format!("`{c}` is not a column of the dataset")));

@@ -27,7 +27,7 @@ fn distinct(table: &arrow::record_batch::RecordBatch, name: &str) -> usize {
 }
 
 pub fn report(dataset: &Path, output: &Path) -> Result<()> {
-    let table = super::read_results(&[dataset.to_path_buf()], |_| true)?;
+    let (table, warnings) = super::read_results(&[dataset.to_path_buf()], |_| true)?;
     let meta = table.schema().metadata().clone();
     let name = meta
         .get("hydrogas.study_name")
@@ -53,14 +53,12 @@ pub fn report(dataset: &Path, output: &Path) -> Result<()> {
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{0}</title>\n<style>body{{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}}table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}}pre{{background:#f6f6f6;padding:1em;overflow:auto}}</style></head><body>\n<h1>{0}</h1>\n",
         escape(&name)
     );
-    if dataset.is_dir() {
-        if let Some(w) = hydrogas::output::dataset::missing_parts(dataset)? {
-            let _ = writeln!(
-                h,
-                "<p style=\"color:#a00\"><strong>Warning:</strong> {}</p>",
-                escape(&w)
-            );
-        }
+    for w in &warnings {
+        let _ = writeln!(
+            h,
+            "<p style=\"color:#a00\"><strong>Warning:</strong> {}</p>",
+            escape(w)
+        );
     }
     // Size and run time.
     let status: Vec<String> = (0..table.num_rows())

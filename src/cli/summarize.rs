@@ -13,7 +13,7 @@ pub fn summarize(
     rows: usize,
 ) -> Result<()> {
     // Files or dataset directories, every column (the statistics cover all metrics).
-    let table = super::read_results(datasets, |_| true)?;
+    let (table, _) = super::read_results(datasets, |_| true)?;
     let summary = summary_table(&table, by)?;
     for m in metrics {
         if summary.column_by_name(&format!("{m}_mean")).is_none() {
