@@ -61,6 +61,33 @@ type Chart<'a, 'b> = ChartContext<
     >,
 >;
 
+/// The layout of one chart: an optional caption, the margin and the label areas' sizes.
+struct Frame<'t> {
+    caption: Option<&'t str>,
+    margin: u32,
+    x_label_area: u32,
+    y_label_area: u32,
+}
+
+/// A cartesian chart on `area` over `x` × `y`, laid out by `frame`.
+fn chart_on<'a, 'b>(
+    area: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    frame: &Frame,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+) -> std::result::Result<Chart<'a, 'b>, String> {
+    let mut builder = ChartBuilder::on(area);
+    if let Some(caption) = frame.caption {
+        builder.caption(caption, ("sans-serif", 22));
+    }
+    builder
+        .margin(frame.margin)
+        .x_label_area_size(frame.x_label_area)
+        .y_label_area_size(frame.y_label_area)
+        .build_cartesian_2d(x, y)
+        .map_err(|e| e.to_string())
+}
+
 /// The grid and the axis labels.
 fn draw_mesh(chart: &mut Chart, x_label: &str, y_label: &str) -> std::result::Result<(), String> {
     chart
@@ -91,7 +118,7 @@ fn draw_lines(chart: &mut Chart, series: &[Series], width: u32) -> std::result::
 }
 
 /// The legend box.
-fn draw_legend<'b>(chart: &mut Chart<'b, 'b>) -> std::result::Result<(), String> {
+fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> std::result::Result<(), String> {
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
@@ -128,13 +155,19 @@ fn draw_line_chart(
     let (x0, x1, y0, y1) = bounds(series.iter().flat_map(|s| s.points.iter()));
     let root = SVGBackend::with_string(svg, (960, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(48)
-        .y_label_area_size(72)
-        .build_cartesian_2d(axis_range(x0, x1, 0.0), axis_range(y0, y1, 0.05))
-        .map_err(|e| fail(e.to_string()))?;
+    let frame = Frame {
+        caption: Some(title),
+        margin: 12,
+        x_label_area: 48,
+        y_label_area: 72,
+    };
+    let mut chart = chart_on(
+        &root,
+        &frame,
+        axis_range(x0, x1, 0.0),
+        axis_range(y0, y1, 0.05),
+    )
+    .map_err(fail)?;
     draw_mesh(&mut chart, x_label, y_label).map_err(fail)?;
     draw_lines(&mut chart, series, 2).map_err(fail)?;
     if series.len() > 1 {
@@ -182,13 +215,19 @@ fn draw_front_chart(
     let (x0, x1, y0, y1) = bounds(all);
     let root = SVGBackend::with_string(svg, (960, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(48)
-        .y_label_area_size(80)
-        .build_cartesian_2d(axis_range(x0, x1, 0.05), axis_range(y0, y1, 0.05))
-        .map_err(|e| fail(e.to_string()))?;
+    let frame = Frame {
+        caption: Some(title),
+        margin: 12,
+        x_label_area: 48,
+        y_label_area: 80,
+    };
+    let mut chart = chart_on(
+        &root,
+        &frame,
+        axis_range(x0, x1, 0.05),
+        axis_range(y0, y1, 0.05),
+    )
+    .map_err(fail)?;
     draw_mesh(&mut chart, x_label, y_label).map_err(fail)?;
     let faint = RGBColor(170, 170, 170);
     chart
@@ -248,6 +287,14 @@ pub fn stacked_chart(title: &str, panels: &[Panel]) -> Result<String> {
     Ok(svg)
 }
 
+/// Each panel of a stacked chart (the title is the whole chart's).
+const PANEL: Frame<'static> = Frame {
+    caption: None,
+    margin: 8,
+    x_label_area: 36,
+    y_label_area: 80,
+};
+
 fn draw_stacked_chart(svg: &mut String, title: &str, panels: &[Panel]) -> Result<()> {
     let fail = |e: String| Error::Run(format!("drawing the plot `{title}`: {e}"));
     let height = 40 + 220 * panels.len() as u32;
@@ -259,12 +306,13 @@ fn draw_stacked_chart(svg: &mut String, title: &str, panels: &[Panel]) -> Result
     let areas = root.split_evenly((panels.len().max(1), 1));
     for (panel, area) in panels.iter().zip(&areas) {
         let (x0, x1, y0, y1) = bounds(panel.series.iter().flat_map(|s| s.points.iter()));
-        let mut chart = ChartBuilder::on(area)
-            .margin(8)
-            .x_label_area_size(36)
-            .y_label_area_size(80)
-            .build_cartesian_2d(axis_range(x0, x1, 0.0), axis_range(y0, y1, 0.05))
-            .map_err(|e| fail(e.to_string()))?;
+        let mut chart = chart_on(
+            area,
+            &PANEL,
+            axis_range(x0, x1, 0.0),
+            axis_range(y0, y1, 0.05),
+        )
+        .map_err(fail)?;
         draw_mesh(&mut chart, panel.x_label, panel.y_label).map_err(fail)?;
         draw_lines(&mut chart, &panel.series, 1).map_err(fail)?;
         if panel.series.len() > 1 {
