@@ -405,18 +405,23 @@ fn batch_logs_get_plain_progress_lines_and_quiet_gets_none() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("p.arrow");
     let s = study("paper_csky_sweep.toml");
-    let o = hydrogas(&[
-        "run",
-        &s,
-        "-o",
-        out.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--batch-runs",
-        "31",
-        "--progress-every",
-        "0",
-    ]);
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            &s,
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--batch-runs",
+            "31",
+            "--progress-every",
+            "0",
+        ];
+        args.extend_from_slice(extra);
+        hydrogas(&args)
+    };
+    let o = run(&[]);
     assert!(o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     let lines: Vec<&str> = err
@@ -433,19 +438,7 @@ fn batch_logs_get_plain_progress_lines_and_quiet_gets_none() {
         err.contains("186 runs (186 ok)"),
         "the closing summary: {err}"
     );
-    let o = hydrogas(&[
-        "run",
-        &s,
-        "-o",
-        out.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--batch-runs",
-        "31",
-        "--progress-every",
-        "0",
-        "-q",
-    ]);
+    let o = run(&["-q"]);
     assert!(!String::from_utf8_lossy(&o.stderr).contains("progress:"));
 }
 
