@@ -5,7 +5,7 @@ use arrow::array::{Array, ArrayRef, BooleanArray, Float64Array, UInt32Array};
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 use hydrogas::analysis::filter::Expr;
-use hydrogas::analysis::pareto::{analyse, minimisation_values, Analysis, Objective};
+use hydrogas::analysis::pareto::{analyse, minimisation_values, Analysis, FrontSummary, Objective};
 use hydrogas::analysis::summary::{cell, group_rows, is_factor, is_metric, summarize};
 use hydrogas::error::{Error, Result};
 use hydrogas::output::file::ResultFile;
@@ -251,6 +251,24 @@ pub(super) fn value(table: &RecordBatch, name: &str, row: usize) -> String {
         .map_or("-".into(), |c| cell(c, row))
 }
 
+/// A group's name, `COLUMN = value` of its first `--by` column; `None` when ungrouped.
+pub(super) fn group_label(table: &RecordBatch, by: &[String], g: &FrontSummary) -> Option<String> {
+    by.first()
+        .map(|b| format!("{b} = {}", value(table, b, g.first_row)))
+}
+
+/// Numbers in scientific notation with `digits` decimals, comma-separated; `-` for none.
+pub(super) fn scientific(values: &[f64], digits: usize) -> String {
+    if values.is_empty() {
+        return "-".into();
+    }
+    values
+        .iter()
+        .map(|v| format!("{v:.digits$e}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 fn print_fronts(f: &Fronts, rows: usize, all_rows: usize) {
     let Fronts {
         table,
@@ -280,20 +298,14 @@ fn print_fronts(f: &Fronts, rows: usize, all_rows: usize) {
         "design_id"
     };
     for (g, members) in a.groups.iter().zip(groups) {
-        let label = by.first().map_or(String::new(), |b| {
-            format!("{b} = {}: ", value(table, b, g.first_row))
-        });
+        let label = group_label(table, by, g).map_or(String::new(), |l| format!("{l}: "));
         println!(
             "{label}front of {} ({} ranked of {} rows); hypervolume {} against reference ({}){}",
             g.front,
             g.ranked,
             g.rows,
-            g.hypervolume.map_or("-".into(), |h| format!("{h:.6e}")),
-            g.reference
-                .iter()
-                .map(|r| format!("{r:.6e}"))
-                .collect::<Vec<_>>()
-                .join(", "),
+            scientific(g.hypervolume.as_slice(), 6),
+            scientific(&g.reference, 6),
             g.knee_row.map_or(String::new(), |k| format!(
                 "; knee at {id} {}",
                 value(table, id, k)

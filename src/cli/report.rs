@@ -2,7 +2,7 @@
 //! run time, the Pareto fronts of comfort against working space, the sweep plots and the ten
 //! best designs by each objective (plots inline as SVG).
 
-use super::pareto::{front_svg, value, Fronts};
+use super::pareto::{front_svg, group_label, scientific, value, Fronts};
 use super::plot::sweep_svg;
 use super::run::run_log_path;
 use hydrogas::analysis::pareto::{analyse, minimisation_values, Objective};
@@ -145,18 +145,11 @@ pub fn report(dataset: &Path, output: &Path) -> Result<()> {
         let _ = writeln!(
             h,
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            by.first().map_or("all".into(), |b| format!(
-                "{b} = {}",
-                value(&table, b, g.first_row)
-            )),
+            group_label(&table, &by, g).unwrap_or_else(|| "all".into()),
             g.front,
             g.ranked,
-            g.hypervolume.map_or("-".into(), |v| format!("{v:.4e}")),
-            g.reference
-                .iter()
-                .map(|r| format!("{r:.4e}"))
-                .collect::<Vec<_>>()
-                .join(", "),
+            scientific(g.hypervolume.as_slice(), 4),
+            scientific(&g.reference, 4),
             g.knee_row
                 .map_or("-".into(), |k| value(&table, "run_id", k)),
         );
