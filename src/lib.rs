@@ -12,3 +12,4 @@ pub mod plot;
 pub mod real;
 pub mod study;
 pub mod terrain;
+pub mod text;

@@ -8,7 +8,8 @@ use clap::Parser;
 
 fn main() {
     // A reader that closes the pipe early (`hydrogas check … | head`) ends the output, as it
-    // does for other Unix tools: exit quietly instead of reporting a failed print.
+    // does for other Unix tools: exit quietly instead of reporting a failed print. Any other
+    // failure to print (a full disk) fails the run (exit 1) rather than panicking.
     let default_hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
         let payload = info.payload();
@@ -17,14 +18,19 @@ fn main() {
             .map(String::as_str)
             .or_else(|| payload.downcast_ref::<&str>().copied())
             .unwrap_or("");
-        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
-            std::process::exit(0);
+        if message.starts_with("failed printing to stdout") {
+            if message.contains("Broken pipe") {
+                std::process::exit(0);
+            }
+            eprintln!("error: {message}");
+            std::process::exit(1);
         }
         default_hook(info);
     }));
     let args = cli::Cli::parse();
     if let Err(e) = cli::dispatch(args) {
-        eprintln!("error: {e}");
+        // Messages quote study files, which may hold terminal escape sequences.
+        eprintln!("error: {}", hydrogas::text::terminal_safe(&e.to_string()));
         std::process::exit(e.exit_code());
     }
 }

@@ -2,7 +2,6 @@
 
 use crate::error::{Error, Result};
 use plotters::prelude::*;
-use std::path::Path;
 
 /// One named curve of (x, y) points.
 pub struct Series<'a> {
@@ -127,14 +126,9 @@ fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> std::result::Result<(),
         .map_err(|e| e.to_string())
 }
 
-/// Writes SVG text to a file.
-pub fn write_svg(path: &Path, svg: &str) -> Result<()> {
-    std::fs::write(path, svg).map_err(|e| {
-        Error::input(
-            path,
-            format!("cannot write the plot (argument `--plot`/`-o`): {e}"),
-        )
-    })
+/// Writes SVG text to its target, whole or not at all.
+pub fn write_svg(target: &crate::output::target::Target, svg: &str) -> Result<()> {
+    crate::output::target::write_atomic(target, svg.as_bytes(), "the plot")
 }
 
 /// A chart of `series` as lines, with a title, axis labels (give the units) and a legend: SVG.

@@ -8,7 +8,9 @@ use std::path::Path;
 use std::process::Command;
 
 fn all_rows(path: &Path) -> arrow::record_batch::RecordBatch {
-    hydrogas::output::file::read_columns(&[path.to_path_buf()], |_| true).unwrap()
+    hydrogas::output::reader::read_results(&[path.to_path_buf()], |_| true)
+        .unwrap()
+        .table
 }
 
 #[test]

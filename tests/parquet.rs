@@ -5,11 +5,18 @@ mod common;
 
 use arrow::record_batch::RecordBatch;
 use common::{hydrogas, parts, run_cpu, run_ok, study};
-use hydrogas::output::file::read_columns;
 use std::path::Path;
 
+/// The rows of a dataset directory (through the analyses' reader) or of one file.
 fn rows(path: &Path) -> RecordBatch {
-    read_columns(&[path.to_path_buf()], |_| true).unwrap()
+    if path.is_dir() {
+        hydrogas::output::reader::read_results(&[path.to_path_buf()], |_| true)
+            .unwrap()
+            .table
+    } else {
+        let (schema, batches) = hydrogas::output::file::read_file(path, |_| true).unwrap();
+        arrow::compute::concat_batches(&schema, &batches).unwrap()
+    }
 }
 
 /// Same columns (names, types, nullability) and the same values, row for row.

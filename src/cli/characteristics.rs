@@ -10,8 +10,10 @@ use hydrogas::model::hsu::{
     damper_conductance, damper_pressure_drop_pa, kinematics, spring_force_n, HsuParams,
 };
 use hydrogas::output::file::ResultFile;
+use hydrogas::output::target::Outputs;
 use hydrogas::plot::{stacked_chart, write_svg, Panel, Series};
 use hydrogas::study::Study;
+use hydrogas::text::terminal_safe;
 use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
@@ -51,6 +53,11 @@ const VALVE_OPENINGS: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
 
 pub fn characteristics(study_path: &Path, output: &Path, plot: Option<&Path>) -> Result<()> {
     let study = Study::load(study_path)?;
+    let mut outputs = Outputs::new(&[study_path]);
+    let target = outputs.file(output, "argument `-o`")?;
+    let plot = plot
+        .map(|p| outputs.file(p, "argument `--plot`"))
+        .transpose()?;
     let m = &study.base;
     let lin = linearise(m)
         .map_err(|e| Error::input(study_path, format!("no static equilibrium: {}", e.0)))?;
@@ -157,14 +164,17 @@ pub fn characteristics(study_path: &Path, output: &Path, plot: Option<&Path>) ->
     }
     let batch =
         RecordBatch::try_new(schema.clone(), cols).map_err(|e| Error::Run(e.to_string()))?;
-    let mut file = ResultFile::create(output, &schema)?;
+    let mut file = ResultFile::create(&target, &schema)?;
     file.write(&batch)?;
     file.finish()?;
     if let Some(svg) = plot {
-        write_svg(svg, &curves_svg(&study.info.name, &c)?)?;
+        write_svg(&svg, &curves_svg(&study.info.name, &c)?)?;
     }
 
-    println!("characteristics of `{}` at static (f64)", study.info.name);
+    println!(
+        "characteristics of `{}` at static (f64)",
+        terminal_safe(&study.info.name)
+    );
     let row = |name: &str, value: String, note: &str| println!("  {name:<34} {value:>14}  {note}");
     row(
         "travel, full rebound to full bump",

@@ -1,11 +1,12 @@
-//! `hydrogas check`: validate a study and print its plan, its size and an estimate of its time.
+//! `hydrogas check`: validate a study and print its plan, its size (checked against its
+//! `[limits]` by the plan), its memory and an estimate of its time, measured on a bounded
+//! number of run-steps.
 
 use super::thread_pool;
-use hydrogas::engine::cpu::{run_range, CpuPrecision, Prepared};
+use hydrogas::engine::cpu::{run_range_until, CpuPrecision, Prepared};
 use hydrogas::engine::Precision;
 use hydrogas::error::Result;
-use hydrogas::metrics::comfort::COMFORT_METRICS;
-use hydrogas::metrics::FLOAT_METRICS;
+use hydrogas::study::limits::{bytes_label, cpu_holding, GPU_HOLDING};
 use hydrogas::study::plan::{Axis, DesignState, Plan};
 use hydrogas::study::Study;
 use std::path::Path;
@@ -67,73 +68,94 @@ pub fn check(study_path: &Path, precision: Precision, threads: Option<usize>) ->
             );
         }
     }
-    let mut total_steps: u64 = 0;
-    let (mut min_steps, mut max_steps) = (u32::MAX, 0);
-    for id in 0..plan.runs() {
-        let s = plan.run_steps(id);
-        if s > 0 {
-            total_steps += s as u64;
-            min_steps = min_steps.min(s);
-            max_steps = max_steps.max(s);
-        }
-    }
-    if total_steps > 0 {
-        println!("steps      {total_steps} run-steps ({min_steps}–{max_steps} per run)");
-    }
-    let stations = match info.model {
-        hydrogas::study::spec::ModelKind::QuarterCar => 0,
-        hydrogas::study::spec::ModelKind::InPlane => {
-            plan.study.base.in_plane.station_positions_m.len()
-        }
-    };
-    // Per row: ids, axes, speed, status, static travel, steps, the metrics, the comfort metrics
-    // and label, and for in-plane
-    // runs the pitch figures and one value per station of every station metric.
-    let row_bytes = 8
-        * (8 + plan.design_axes.len()
-            + plan.terrain_axes.len()
-            + FLOAT_METRICS.len()
-            + COMFORT_METRICS.len()
-            + 2)
-        + if stations > 0 {
-            8 * 4 + 8 * stations * (FLOAT_METRICS.len() - 1) + 4 * stations
-        } else {
-            0
-        };
-    let bytes = plan.runs() as f64 * row_bytes as f64;
-    let size = if bytes < (1 << 20) as f64 {
-        format!("{:.1} KiB", bytes / 1024.0)
-    } else {
-        format!("{:.1} MiB", bytes / (1 << 20) as f64)
-    };
-    println!("memory     {size} of results ({row_bytes} B per run); per-run state does not grow with steps");
-    if total_steps > 0 {
-        let sample = plan.runs().min(256);
-        let rate = pool.install(|| match precision {
-            Precision::F32 => calibrate::<f32>(&plan, sample),
-            Precision::F64 => calibrate::<f64>(&plan, sample),
-        });
+    let size = &plan.size;
+    if size.run_steps > 0 {
         println!(
-            "estimate   {:.1} s on the CPU engine ({}, {} threads; {:.3e} run-steps/s measured on the first {sample} runs)",
-            total_steps as f64 / rate,
-            precision.as_str(),
-            pool.current_num_threads(),
-            rate
+            "steps      {} run-steps ({}–{} per run)",
+            size.run_steps, size.min_steps, size.max_steps
         );
+    }
+    println!(
+        "terrain    {} profile samples ({} in the largest)",
+        size.terrain_samples, size.max_profile_samples
+    );
+    let design_axes = plan.design_axes.len() as u64;
+    let memory = size.memory(cpu_holding(precision == Precision::F64), design_axes);
+    println!(
+        "memory     {} ({} B) estimated on the CPU engine in {}: designs {}, profiles {}, batches {}, process {}; limit {} (`[limits] max_memory_bytes`)",
+        bytes_label(memory.total()),
+        memory.total(),
+        precision.as_str(),
+        bytes_label(memory.designs),
+        bytes_label(memory.profiles),
+        bytes_label(memory.batches),
+        bytes_label(memory.process),
+        bytes_label(plan.study.limits.max_memory_bytes)
+    );
+    let gpu = size.memory(GPU_HOLDING, design_axes);
+    println!(
+        "           {} on a GPU engine (profiles {}, batches {}); per-run state does not grow with steps",
+        bytes_label(gpu.total()),
+        bytes_label(gpu.profiles),
+        bytes_label(gpu.batches)
+    );
+    println!(
+        "results    {} ({} B per run)",
+        bytes_label(size.runs.saturating_mul(size.row_bytes)),
+        size.row_bytes
+    );
+    if size.run_steps > 0 {
+        let threads = pool.current_num_threads();
+        let (runs, timed) = calibration_runs(&plan);
+        let rate = pool.install(|| match precision {
+            Precision::F32 => calibrate::<f32>(&plan, runs),
+            Precision::F64 => calibrate::<f64>(&plan, runs),
+        });
+        match rate {
+            Some(rate) => println!(
+                "estimate   {:.1} s on the CPU engine ({}, {threads} threads; {rate:.3e} run-steps/s measured on the first {runs} runs)",
+                size.run_steps as f64 / rate,
+                precision.as_str(),
+            ),
+            None => println!(
+                "estimate   more than {:.0} s on the CPU engine ({}, {threads} threads: the first {runs} runs, {timed} run-steps, took more than {CALIBRATION_S} s)",
+                size.run_steps as f64 * CALIBRATION_S / timed as f64,
+                precision.as_str(),
+            ),
+        }
     }
     println!("ok");
     Ok(())
 }
 
-/// Run-steps per second of the CPU engine on the first `runs` runs of the plan.
-fn calibrate<R: CpuPrecision>(plan: &Plan, runs: u64) -> f64 {
+/// Run-steps the time estimate measures: enough for a steady rate, few enough to take well
+/// under a second on one core.
+const CALIBRATION_RUN_STEPS: u64 = 2_000_000;
+/// Seconds after which the estimate stops measuring (a few very long runs) and gives a bound.
+const CALIBRATION_S: f64 = 10.0;
+
+/// The first runs of the plan that hold [`CALIBRATION_RUN_STEPS`] (at least one run, at most
+/// 4096), and their run-steps.
+fn calibration_runs(plan: &Plan) -> (u64, u64) {
+    let (mut runs, mut steps) = (0, 0);
+    while runs < plan.runs().min(4096) && steps < CALIBRATION_RUN_STEPS {
+        steps += plan.run_steps(runs) as u64;
+        runs += 1;
+    }
+    (runs, steps)
+}
+
+/// Run-steps per second of the CPU engine on the first `runs` runs of the plan; None when they
+/// take more than [`CALIBRATION_S`].
+fn calibrate<R: CpuPrecision>(plan: &Plan, runs: u64) -> Option<f64> {
     let prepared = Prepared::<R>::new(plan);
     let start = Instant::now();
-    let steps: u64 = run_range(plan, &prepared, 0..runs)
+    let late = || start.elapsed().as_secs_f64() > CALIBRATION_S;
+    let steps: u64 = run_range_until(plan, &prepared, 0..runs, &late)?
         .iter()
         .map(|r| r.steps as u64)
         .sum();
-    steps.max(1) as f64 / start.elapsed().as_secs_f64().max(1e-9)
+    Some(steps.max(1) as f64 / start.elapsed().as_secs_f64().max(1e-9))
 }
 
 /// One factor of the plan: its name, where its values come from, how many distinct values it

@@ -280,8 +280,10 @@ fn print_table(lines: &[Vec<String>], indent: &str) {
     }
 }
 
-/// A rayon pool with `threads` workers (all cores when None).
+/// A rayon pool with `threads` workers (all cores when None), at most 4 per core: more only
+/// add switching and memory, so a larger `--threads` is capped with a warning on stderr.
 fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    const MAX_THREADS_PER_CORE: usize = 4;
     let mut b = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         if n == 0 {
@@ -290,7 +292,14 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
                 message: "argument `--threads`: expected at least 1 thread, got 0".into(),
             });
         }
-        b = b.num_threads(n);
+        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+        let cap = MAX_THREADS_PER_CORE * cores;
+        if n > cap {
+            eprintln!(
+                "warning: argument `--threads {n}`: more than {MAX_THREADS_PER_CORE} threads per core ({cores} cores); using {cap}"
+            );
+        }
+        b = b.num_threads(n.min(cap));
     }
     b.build()
         .map_err(|e| hydrogas::error::Error::Run(format!("cannot start worker threads: {e}")))
@@ -448,19 +457,14 @@ pub fn dispatch(cli: Cli) -> Result<()> {
 }
 
 /// The rows of result files and dataset directories for an analysis
-/// ([`hydrogas::output::file::read_columns`]), and a warning for each dataset that is not
-/// whole, naming what it lacks (also printed on stderr).
+/// ([`hydrogas::output::reader::read_results`]), with its warnings (also printed on stderr).
 pub fn read_results(
     paths: &[PathBuf],
     keep: impl Fn(&str) -> bool,
 ) -> Result<(arrow::record_batch::RecordBatch, Vec<String>)> {
-    let mut warnings = Vec::new();
-    for p in paths.iter().filter(|p| p.is_dir()) {
-        if let Some(w) = hydrogas::output::dataset::missing_parts(p)? {
-            let w = format!("{}: {w}", p.display());
-            eprintln!("warning: {w}");
-            warnings.push(w);
-        }
+    let r = hydrogas::output::reader::read_results(paths, keep)?;
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
     }
-    Ok((hydrogas::output::file::read_columns(paths, keep)?, warnings))
+    Ok((r.table, r.warnings))
 }

@@ -9,7 +9,9 @@ use hydrogas::analysis::pareto::{analyse, minimisation_values, Analysis, FrontSu
 use hydrogas::analysis::summary::{cell, group_rows, is_factor, is_metric, summarize};
 use hydrogas::error::{Error, Result};
 use hydrogas::output::file::ResultFile;
+use hydrogas::output::target::Outputs;
 use hydrogas::plot::{front_chart, write_svg, FrontGroup};
+use hydrogas::text::terminal_safe;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -88,6 +90,12 @@ pub fn pareto(a: Args) -> Result<()> {
             "argument `--plot`: a front is drawn for two objectives".into(),
         ));
     }
+    let mut outputs = Outputs::new(a.datasets);
+    let target = outputs.file(a.output, "argument `-o`")?;
+    let plot = a
+        .plot
+        .map(|p| outputs.file(p, "argument `--plot`"))
+        .transpose()?;
     let filter = a
         .filter
         .map(Expr::parse)
@@ -122,7 +130,7 @@ pub fn pareto(a: Args) -> Result<()> {
     let groups = group_rows(&table, &by)?;
     let analysis = analyse(&points, &objectives, &groups, a.reference);
     let out = with_ranks(&table, &analysis)?;
-    let mut file = ResultFile::create(a.output, &out.schema())?;
+    let mut file = ResultFile::create(&target, &out.schema())?;
     file.write(&out)?;
     file.finish()?;
     let fronts = Fronts {
@@ -134,11 +142,11 @@ pub fn pareto(a: Args) -> Result<()> {
         points: &points,
     };
     print_fronts(&fronts, a.rows, all_rows);
-    if let Some(svg) = a.plot {
-        write_svg(svg, &front_svg(&fronts)?)?;
-        println!("plot       {}", svg.display());
+    if let Some(svg) = plot {
+        write_svg(&svg, &front_svg(&fronts)?)?;
+        println!("plot       {}", svg.path().display());
     }
-    println!("wrote      {}", a.output.display());
+    println!("wrote      {}", target.path().display());
     Ok(())
 }
 
@@ -298,7 +306,8 @@ fn print_fronts(f: &Fronts, rows: usize, all_rows: usize) {
         "design_id"
     };
     for (g, members) in a.groups.iter().zip(groups) {
-        let label = group_label(table, by, g).map_or(String::new(), |l| format!("{l}: "));
+        let label =
+            group_label(table, by, g).map_or(String::new(), |l| format!("{}: ", terminal_safe(&l)));
         println!(
             "{label}front of {} ({} ranked of {} rows); hypervolume {} against reference ({}){}",
             g.front,

@@ -6,6 +6,7 @@ use hydrogas::analysis::filter::Expr;
 use hydrogas::analysis::pareto::{minimisation_values, Objective};
 use hydrogas::analysis::summary::{cell, group_rows};
 use hydrogas::error::{Error, Result};
+use hydrogas::output::target::Outputs;
 use hydrogas::plot::{line_chart, write_svg, Series};
 use std::path::{Path, PathBuf};
 
@@ -21,6 +22,7 @@ pub fn sweep(
         file: "command line".into(),
         message: m,
     };
+    let target = Outputs::new(datasets).file(output, "argument `-o`")?;
     let filter = filter
         .map(Expr::parse)
         .transpose()
@@ -41,10 +43,10 @@ pub fn sweep(
             .map_err(|m| cli(format!("argument `--where`: {m}")))?,
     };
     let (svg, curves, points) = sweep_svg(&table, x, y, by)?;
-    write_svg(output, &svg)?;
+    write_svg(&target, &svg)?;
     println!(
         "plot       {} ({curves} curves, {points} points)",
-        output.display()
+        target.path().display()
     );
     Ok(())
 }

@@ -8,9 +8,10 @@ use super::run::run_log_path;
 use hydrogas::analysis::pareto::{analyse, minimisation_values, Objective};
 use hydrogas::analysis::summary::{group_rows, is_factor};
 use hydrogas::error::{Error, Result};
+use hydrogas::output::target::{write_atomic, Outputs};
 use std::collections::BTreeSet;
 use std::fmt::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -27,6 +28,7 @@ fn distinct(table: &arrow::record_batch::RecordBatch, name: &str) -> usize {
 }
 
 pub fn report(dataset: &Path, output: &Path) -> Result<()> {
+    let target = Outputs::new(&[dataset]).file(output, "argument `-o`")?;
     let (table, warnings) = super::read_results(&[dataset.to_path_buf()], |_| true)?;
     let meta = table.schema().metadata().clone();
     let name = meta
@@ -212,23 +214,10 @@ pub fn report(dataset: &Path, output: &Path) -> Result<()> {
         let _ = writeln!(h, "<h2>Study</h2>\n<pre>{}</pre>", escape(study));
     }
     h.push_str("</body></html>\n");
-    let tmp: PathBuf = {
-        let mut n = std::ffi::OsString::from(".");
-        n.push(output.file_name().unwrap_or_default());
-        n.push(".partial");
-        output.with_file_name(n)
-    };
-    std::fs::write(&tmp, &h)
-        .and_then(|_| std::fs::rename(&tmp, output))
-        .map_err(|e| {
-            Error::input(
-                output,
-                format!("cannot write the report (argument `-o`): {e}"),
-            )
-        })?;
+    write_atomic(&target, h.as_bytes(), "the report")?;
     println!(
         "report     {} ({} bytes: {} fronts, {} sweep plots)",
-        output.display(),
+        target.path().display(),
         h.len(),
         analysis.groups.len(),
         2 * factors.len()

@@ -10,8 +10,10 @@ use hydrogas::engine::Precision;
 use hydrogas::error::{Error, Result};
 use hydrogas::output::arrow::axis_column;
 use hydrogas::output::file::ResultFile;
+use hydrogas::output::target::Outputs;
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
+use hydrogas::text::terminal_safe;
 use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
@@ -42,6 +44,7 @@ pub fn ride_limit(
         )));
     }
     let plan = Plan::new(Study::load(study_path)?)?;
+    let target = Outputs::of_plan(&plan).file(output, "argument `-o`")?;
     if plan.speeds_kmh.len() < 2 {
         return Err(Error::input(
             study_path,
@@ -56,7 +59,7 @@ pub fn ride_limit(
     });
     let wall_s = start.elapsed().as_secs_f64();
     let batch = table(&plan, &limits, limit_w, method, precision)?;
-    let mut f = ResultFile::create(output, &batch.schema())?;
+    let mut f = ResultFile::create(&target, &batch.schema())?;
     f.write(&batch)?;
     f.finish()?;
     for l in &limits {
@@ -77,13 +80,13 @@ pub fn ride_limit(
             l.terrain_id,
             l.speed_kmh
                 .map_or(l.status.as_str().to_string(), |v| format!("{v:.2} km/h")),
-            factors.join(", ")
+            terminal_safe(&factors.join(", "))
         );
     }
     let runs: u64 = limits.iter().map(|l| l.runs as u64).sum();
     eprintln!(
         "{}: {} ride-limited speeds at {limit_w} W ({}, {}) from {runs} runs in {wall_s:.2} s -> {}",
-        plan.study.info.name,
+        terminal_safe(&plan.study.info.name),
         limits.len(),
         match method {
             Method::Interpolate => "interpolated on the speed axis".to_string(),

@@ -10,13 +10,14 @@ use hydrogas::engine::{Precision, Status};
 use hydrogas::error::{Error, Result};
 use hydrogas::output::arrow::{record_batch, schema, Provenance};
 use hydrogas::output::dataset::{
-    manifest_path, part_is_complete, part_path, part_range, read_manifest, shard_parts, study_hash,
-    write_manifest, Manifest,
+    manifest_path, part_path, part_range, sha256_file, shard_parts, survey, with_identity,
+    write_manifest, Identity, Manifest,
 };
 use hydrogas::output::file::{Format, ResultFile, ROWS_PER_RECORD_BATCH};
+use hydrogas::output::target::{write_atomic, Outputs, Target};
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[allow(clippy::too_many_arguments)]
@@ -40,6 +41,24 @@ pub fn run(
     }
     let format = output_format(output, format, dataset.is_some())?;
     let plan = Plan::new(Study::load(study_path)?)?;
+    // Where the results and the log go, checked before anything runs: never over an input,
+    // a special file (but /dev/null) or through a symlink.
+    let mut outputs = Outputs::of_plan(&plan);
+    let (target, log) = match &dataset {
+        None => {
+            let target = outputs.file(output, "argument `-o`")?;
+            let log = match &target {
+                Target::Null => None,
+                Target::File(p) => Some(outputs.file(&run_log_path(p), "the run log")?),
+            };
+            (target, log)
+        }
+        Some(d) => {
+            let dir = outputs.dir(output, "argument `-o`")?;
+            let log = dir.join(format!("_run-{:04}-of-{:04}.json", d.shard, d.shards));
+            (Target::File(dir), Some(Target::File(log)))
+        }
+    };
     let interrupt = Interrupt::install()?;
     let engine = choose_engine(backend, precision, quiet)?;
     let pool = thread_pool(threads)?;
@@ -72,6 +91,13 @@ pub fn run(
             min_runs: 1,
         },
     };
+    let identity = Identity::of(
+        &plan,
+        &provenance.precision,
+        &provenance.backend,
+        dataset.as_ref().map(|d| d.part_runs),
+        format,
+    )?;
     let start = Instant::now();
     let todo = match &dataset {
         None => plan.runs(),
@@ -83,7 +109,8 @@ pub fn run(
     let progress = Progress::new(todo, progress_every_s, quiet);
     let out = Output {
         plan: &plan,
-        path: output,
+        target: &target,
+        identity: &identity,
         provenance: &provenance,
         batch,
         engine: &engine,
@@ -113,10 +140,11 @@ pub fn run(
         Err(e) => return Err(e),
     };
     let log = match (&dataset, stopped) {
-        (None, None) => Some(run_log_path(output)),
         // An interrupted single file is discarded; there is nothing for a log to describe.
         (None, Some(_)) => None,
-        (Some(d), _) => Some(output.join(format!("_run-{:04}-of-{:04}.json", d.shard, d.shards))),
+        // A resume that found every part whole keeps the log of the run that wrote them.
+        (Some(_), None) if summary.files == 0 => None,
+        _ => log,
     };
     if let Some(log) = log {
         write_run_log(
@@ -129,21 +157,20 @@ pub fn run(
             stopped.map(|(name, _)| name),
         )?;
     }
+    let shown = target.path().display();
     if let Some((name, signal)) = stopped {
         progress.end_line();
         eprintln!(
             "{}",
             match &dataset {
                 None => format!(
-                    "{name}: stopped; {} not written (a single file is all or nothing: `-o DIR/` keeps finished parts)",
-                    output.display()
+                    "{name}: stopped; {shown} not written (a single file is all or nothing: `-o DIR/` keeps finished parts)"
                 ),
                 Some(_) => format!(
-                    "{name}: stopped; this run finished {} parts ({} runs of the shard's {}), kept in {}; the part in flight was discarded; run again with `--resume` to finish",
+                    "{name}: stopped; this run finished {} parts ({} runs of the shard's {}), kept in {shown}; the part in flight was discarded; run again with `--resume` to finish",
                     summary.files,
                     summary.runs,
                     todo,
-                    output.display()
                 ),
             }
         );
@@ -166,7 +193,7 @@ pub fn run(
             engine_label,
             summary.run_steps as f64 / wall_s,
             plan.runs() as f64 / wall_s,
-            output.display()
+            shown
         );
     }
     Ok(())
@@ -176,7 +203,7 @@ pub fn run(
 /// throughput, engine and the count of each status. Kept out of the result file so that its
 /// bytes depend on the study alone; `hydrogas report` reads it.
 fn write_run_log(
-    path: &Path,
+    target: &Target,
     plan: &Plan,
     summary: &Summary,
     wall_s: f64,
@@ -203,8 +230,8 @@ fn write_run_log(
     if let Some(name) = interrupted_by {
         log["interrupted_by"] = name.into();
     }
-    std::fs::write(path, serde_json::to_string_pretty(&log).unwrap_or_default())
-        .map_err(|e| Error::Run(format!("{}: writing the run log: {e}", path.display())))
+    let text = serde_json::to_string_pretty(&log).map_err(|e| Error::Run(e.to_string()))?;
+    write_atomic(target, text.as_bytes(), "the run log")
 }
 
 /// Where the run log of result file `output` lives.
@@ -411,7 +438,10 @@ impl Batch {
 /// Where and how a study's runs are written.
 struct Output<'a> {
     plan: &'a Plan,
-    path: &'a Path,
+    /// The result file, or the dataset directory.
+    target: &'a Target,
+    /// What the rows depend on, recorded in every file's metadata and every manifest.
+    identity: &'a Identity,
     provenance: &'a Provenance,
     batch: Batch,
     engine: &'a Engine,
@@ -437,12 +467,12 @@ impl<R: CpuPrecision> Job<'_, R> {
     /// before the next batch, and the unfinished file is removed.
     fn write_range(
         &self,
-        output: &Path,
+        output: &Target,
         runs: std::ops::Range<u64>,
         summary: &mut Summary,
     ) -> Result<()> {
         let plan = self.out.plan;
-        let schema = schema(plan, self.out.provenance)?;
+        let schema = with_identity(&*schema(plan, self.out.provenance)?, self.out.identity)?;
         let file = ResultFile::create_as(output, &schema, self.out.format)?;
         let mut counts = Summary::new();
         std::thread::scope(|scope| {
@@ -564,8 +594,8 @@ fn write_all<R: CpuPrecision>(out: &Output, summary: &mut Summary) -> Result<()>
         prepared_f32: matches!(out.engine, Engine::Gpu(..)).then(|| Prepared::<f32>::new(out.plan)),
     };
     match out.dataset {
-        None => job.write_range(out.path, 0..out.plan.runs(), summary),
-        Some(d) => write_dataset(&job, out.path, d, summary),
+        None => job.write_range(out.target, 0..out.plan.runs(), summary),
+        Some(d) => write_dataset(&job, out.target.path(), d, summary),
     }
 }
 
@@ -597,82 +627,189 @@ pub struct DatasetArgs {
     pub resume: bool,
 }
 
-/// Writes this shard's parts into `dir`, recording each finished part in the shard's manifest;
-/// with `resume`, parts that are already whole are kept and the others (missing, truncated or
-/// holding other rows) are written again.
+/// Holds shard `shard`'s lock file in `dir` until the process ends (the kernel releases it on
+/// any exit, SIGKILL included): a second process on the same shard is told it is in use.
+fn lock_shard(dir: &Path, d: &DatasetArgs) -> Result<std::fs::File> {
+    let path = dir.join(format!("_shard-{:04}.lock", d.shard));
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        // On a read-only location an existing lock file still locks.
+        .or_else(|_| std::fs::File::open(&path))
+        .map_err(|e| Error::input(&path, format!("cannot create the shard's lock file: {e}")))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::Run(format!(
+            "{}: shard {}/{} is in use by another process (it holds {}); expected one process per shard: wait for it to end, or stop it",
+            dir.display(),
+            d.shard,
+            d.shards,
+            path.display()
+        ))),
+        Err(std::fs::TryLockError::Error(e)) => Err(Error::Run(format!(
+            "{}: cannot lock: {e}",
+            path.display()
+        ))),
+    }
+}
+
+/// Claims this shard of the dataset in `dir`: under the directory's lock (so two processes
+/// starting at once see each other), checks that the directory is new, empty or a dataset of
+/// the same identity and split, takes the shard's lock (nothing is created in a directory that
+/// is refused) and returns the shard's manifest — a fresh one, written now, or with `resume` the
+/// one there — with the lock, held until it is dropped.
+fn claim_shard(
+    dir: &Path,
+    d: &DatasetArgs,
+    identity: &Identity,
+) -> Result<(PathBuf, Manifest, std::fs::File)> {
+    let dir_file = std::fs::File::open(dir)
+        .map_err(|e| Error::input(dir, format!("cannot open the dataset directory: {e}")))?;
+    dir_file
+        .lock()
+        .map_err(|e| Error::Run(format!("{}: cannot lock: {e}", dir.display())))?;
+    let s = survey(dir)?;
+    match s.identity(dir)? {
+        Some((theirs, shards)) => {
+            if theirs.format != identity.format
+                && *theirs
+                    == (Identity {
+                        format: theirs.format,
+                        ..identity.clone()
+                    })
+            {
+                return Err(Error::input(
+                    dir,
+                    format!(
+                        "holds {} parts of this study; expected {} (argument `--format`): resume with `--format {}`, or use another directory",
+                        theirs.format.extension(),
+                        identity.format.extension(),
+                        theirs.format.extension()
+                    ),
+                ));
+            }
+            let diff = identity.differences(theirs, "for this run", "in the dataset");
+            if !diff.is_empty() {
+                return Err(Error::input(
+                    dir,
+                    format!(
+                        "holds a dataset of another study or conditions ({}); expected the same study, parameters, profiles, precision, engine, part size and format: use another directory",
+                        diff.join("; ")
+                    ),
+                ));
+            }
+            if shards != d.shards {
+                return Err(Error::input(
+                    dir,
+                    format!(
+                        "holds a dataset split into {shards} shards; expected `--shard K/{shards}` (this run asks for {}/{}): one split per directory",
+                        d.shard, d.shards
+                    ),
+                ));
+            }
+            if let Some(f) = s.stray_results.first() {
+                return Err(Error::input(
+                    f,
+                    format!(
+                        "is a result file inside the dataset directory {} but not one of its parts; expected only the dataset's own parts there: move it out",
+                        dir.display()
+                    ),
+                ));
+            }
+            for o in &s.others {
+                eprintln!(
+                    "warning: {}: not a file of the dataset; left as it is",
+                    o.display()
+                );
+            }
+        }
+        None => {
+            if let Some(f) = s
+                .parts
+                .values()
+                .chain(&s.stray_results)
+                .chain(&s.others)
+                .next()
+            {
+                return Err(Error::input(
+                    dir,
+                    format!(
+                        "is not empty and holds no hydrogas dataset (it has {}); expected a new or empty directory, or a dataset of this study",
+                        f.file_name().unwrap_or_default().to_string_lossy()
+                    ),
+                ));
+            }
+        }
+    }
+    let mpath = manifest_path(dir, d.shard, d.shards);
+    let old = s.manifests.into_iter().find(|(p, _)| *p == mpath);
+    if old.is_some() && !d.resume {
+        return Err(Error::input(
+            dir,
+            "already holds this shard of the study; add `--resume` to complete it, or use another directory",
+        ));
+    }
+    let lock = lock_shard(dir, d)?;
+    match old {
+        Some((_, old)) => Ok((mpath, old, lock)),
+        None => {
+            let fresh = Manifest {
+                identity: identity.clone(),
+                shard: d.shard,
+                shards: d.shards,
+                parts: Default::default(),
+                sha256: Default::default(),
+                complete: false,
+            };
+            write_manifest(&mpath, &fresh)?;
+            Ok((mpath, fresh, lock))
+        }
+    }
+}
+
+/// Writes this shard's parts into `dir`, recording each finished part and its SHA-256 in the
+/// shard's manifest; with `resume`, parts whose bytes still match the manifest are kept and the
+/// others (missing, damaged, replaced) are written again. The manifest is rewritten only when
+/// something changed.
 fn write_dataset<R: CpuPrecision>(
     job: &Job<R>,
     dir: &Path,
     d: &DatasetArgs,
     summary: &mut Summary,
 ) -> Result<()> {
-    let plan = job.out.plan;
     std::fs::create_dir_all(dir).map_err(|e| {
         Error::input(
             dir,
             format!("cannot create the dataset directory (argument `-o`): {e}"),
         )
     })?;
-    let hash = study_hash(&plan.study.text);
-    let mpath = manifest_path(dir, d.shard, d.shards);
-    let fresh = Manifest {
-        study: plan.study.info.name.clone(),
-        study_hash: hash.clone(),
-        runs: plan.runs(),
-        part_runs: d.part_runs,
-        shard: d.shard,
-        shards: d.shards,
-        parts: Default::default(),
-        complete: false,
-        format: job.out.format,
-    };
-    let mut manifest = match read_manifest(&mpath)? {
-        None => fresh,
-        Some(old) => {
-            if old.study_hash != hash || old.part_runs != d.part_runs || old.runs != plan.runs() {
-                return Err(Error::input(
-                    dir,
-                    format!(
-                        "holds a dataset of another study or split ({}, {} runs in parts of {}); expected {} ({} runs in parts of {}): use another directory",
-                        old.study, old.runs, old.part_runs, fresh.study, fresh.runs, d.part_runs
-                    ),
-                ));
-            }
-            if old.format != fresh.format {
-                return Err(Error::input(
-                    dir,
-                    format!(
-                        "holds {} parts of this study; expected {} (argument `--format`): resume with `--format {}`, or use another directory",
-                        old.format.extension(),
-                        fresh.format.extension(),
-                        old.format.extension()
-                    ),
-                ));
-            }
-            if !d.resume {
-                return Err(Error::input(
-                    dir,
-                    "already holds this shard of the study; add `--resume` to complete it, or use another directory",
-                ));
-            }
-            old
-        }
-    };
+    let (mpath, mut manifest, _lock) = claim_shard(dir, d, job.out.identity)?;
     for i in manifest.shard_parts() {
         let range = manifest.part_range(i);
-        let path = part_path(dir, i, manifest.format);
-        if d.resume && manifest.parts.contains_key(&i) && part_is_complete(&path, &range) {
+        if d.resume && manifest.part_is_intact(dir, i) {
             job.out.progress.tick(range.end - range.start);
             continue;
         }
-        manifest.parts.remove(&i);
-        write_manifest(&mpath, &manifest)?;
-        job.write_range(&path, range.clone(), summary)?;
+        let recorded = manifest.parts.remove(&i).is_some() | manifest.sha256.remove(&i).is_some();
+        if recorded || manifest.complete {
+            manifest.complete = false;
+            write_manifest(&mpath, &manifest)?;
+        }
+        let path = part_path(dir, i, manifest.identity.format);
+        job.write_range(&Target::File(path.clone()), range.clone(), summary)?;
+        let hash = sha256_file(&path)
+            .map_err(|e| Error::Run(format!("{}: reading the part back: {e}", path.display())))?;
         manifest.parts.insert(i, range.end - range.start);
+        manifest.sha256.insert(i, hash);
         write_manifest(&mpath, &manifest)?;
     }
-    manifest.complete = true;
-    write_manifest(&mpath, &manifest)
+    if !manifest.complete {
+        manifest.complete = true;
+        write_manifest(&mpath, &manifest)?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -3,6 +3,8 @@
 use hydrogas::analysis::summary::{cell, summarize as summary_table, STATISTICS};
 use hydrogas::error::{Error, Result};
 use hydrogas::output::file::ResultFile;
+use hydrogas::output::target::Outputs;
+use hydrogas::text::terminal_safe;
 use std::path::{Path, PathBuf};
 
 pub fn summarize(
@@ -12,6 +14,9 @@ pub fn summarize(
     metrics: &[String],
     rows: usize,
 ) -> Result<()> {
+    let target = output
+        .map(|o| Outputs::new(datasets).file(o, "argument `-o`"))
+        .transpose()?;
     // Files or dataset directories, every column (the statistics cover all metrics).
     let (table, _) = super::read_results(datasets, |_| true)?;
     let summary = summary_table(&table, by)?;
@@ -23,7 +28,7 @@ pub fn summarize(
             });
         }
     }
-    if let Some(out) = output {
+    if let Some(out) = &target {
         let mut f = ResultFile::create(out, &summary.schema())?;
         f.write(&summary)?;
         f.finish()?;
@@ -37,7 +42,10 @@ pub fn summarize(
     let mut lines = vec![header];
     for i in 0..summary.num_rows().min(rows) {
         let col = |n: &str| summary.column_by_name(n).expect("columns of the summary");
-        let mut line: Vec<String> = by.iter().map(|b| cell(col(b), i)).collect();
+        let mut line: Vec<String> = by
+            .iter()
+            .map(|b| terminal_safe(&cell(col(b), i)).into_owned())
+            .collect();
         line.push(format!(
             "{}/{}",
             cell(col("runs_ok"), i),

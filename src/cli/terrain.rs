@@ -5,10 +5,12 @@ use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 use hydrogas::error::{Error, Result};
 use hydrogas::output::file::ResultFile;
+use hydrogas::output::target::Outputs;
 use hydrogas::plot::{line_chart, write_svg, Series};
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use hydrogas::terrain::detrended_rms_m;
+use hydrogas::text::terminal_safe;
 use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
@@ -20,6 +22,11 @@ pub fn terrain(
     plot: Option<&Path>,
 ) -> Result<()> {
     let plan = Plan::new(Study::load(study_path)?)?;
+    let mut outputs = Outputs::of_plan(&plan);
+    let target = outputs.file(output, "argument `-o`")?;
+    let plot = plot
+        .map(|p| outputs.file(p, "argument `--plot`"))
+        .transpose()?;
     let n = plan.terrains.len() as u64;
     if terrain_id >= n {
         return Err(Error::Input {
@@ -69,7 +76,7 @@ pub fn terrain(
     ];
     let batch = RecordBatch::try_new(schema.clone(), cols)
         .map_err(|e| Error::Run(format!("building the profile table: {e}")))?;
-    let mut file = ResultFile::create(output, &schema)?;
+    let mut file = ResultFile::create(&target, &schema)?;
     file.write(&batch)?;
     file.finish()?;
 
@@ -84,7 +91,7 @@ pub fn terrain(
         if factors.is_empty() {
             String::new()
         } else {
-            format!(" ({})", factors.join(", "))
+            format!(" ({})", terminal_safe(&factors.join(", ")))
         }
     );
     let (lead_in, lead_out) = case.terrain.leads_m();
@@ -118,7 +125,7 @@ pub fn terrain(
             }
         );
     }
-    println!("wrote      {}", output.display());
+    println!("wrote      {}", target.path().display());
     if let Some(svg) = plot {
         let pz: Vec<(f64, f64)> = x_m
             .iter()
@@ -145,8 +152,8 @@ pub fn terrain(
                 },
             ],
         )?;
-        write_svg(svg, &text)?;
-        println!("plot       {}", svg.display());
+        write_svg(&svg, &text)?;
+        println!("plot       {}", svg.path().display());
     }
     Ok(())
 }

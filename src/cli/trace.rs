@@ -9,6 +9,7 @@ use hydrogas::error::{Error, Result};
 use hydrogas::model::in_plane::simulate_in_plane;
 use hydrogas::model::quarter_car::simulate_quarter_car;
 use hydrogas::output::file::ResultFile;
+use hydrogas::output::target::Outputs;
 use hydrogas::plot::{stacked_chart, write_svg, Panel, Series};
 use hydrogas::study::plan::{DesignState, Plan};
 use hydrogas::study::Study;
@@ -58,6 +59,11 @@ pub fn trace(
         return Err(cli("argument `--every`: expected at least 1 step".into()));
     }
     let plan = Plan::new(Study::load(study_path)?)?;
+    let mut outputs = Outputs::of_plan(&plan);
+    let target = outputs.file(output, "argument `-o`")?;
+    let plot = plot
+        .map(|p| outputs.file(p, "argument `--plot`"))
+        .transpose()?;
     if run_id >= plan.runs() {
         return Err(cli(format!(
             "argument `--run`: expected a run from 0 to {} (the study has {}), got {run_id}",
@@ -218,7 +224,7 @@ pub fn trace(
         arrays,
     )
     .map_err(|e| Error::Run(format!("building the trace: {e}")))?;
-    let mut f = ResultFile::create(output, &batch.schema())?;
+    let mut f = ResultFile::create(&target, &batch.schema())?;
     f.write(&batch)?;
     f.finish()?;
     println!(
@@ -331,8 +337,8 @@ pub fn trace(
             ),
             &panels,
         )?;
-        write_svg(svg, &text)?;
-        println!("plot       {}", svg.display());
+        write_svg(&svg, &text)?;
+        println!("plot       {}", svg.path().display());
     }
     Ok(())
 }

@@ -3,8 +3,13 @@
 
 use super::{RunResult, Status};
 use crate::metrics::Metrics;
-use crate::model::in_plane::{simulate_in_plane, InPlaneMetrics, InPlaneParams};
-use crate::model::quarter_car::{simulate_quarter_car, QuarterCarParams, Road, RunEnd};
+use crate::model::in_plane::{
+    in_plane_advance, in_plane_finish, in_plane_initial_state, InPlaneMetrics, InPlaneParams,
+};
+use crate::model::quarter_car::{
+    quarter_car_advance, quarter_car_finish, quarter_car_initial_state, QuarterCarParams, Road,
+    RunEnd,
+};
 use crate::real::Scalar;
 use crate::study::plan::{DesignState, Plan};
 use crate::study::spec::ModelKind;
@@ -120,15 +125,50 @@ pub fn in_plane_result(end: RunEnd, m: InPlaneMetrics, steps: u32) -> RunResult 
     }
 }
 
-/// Simulates one run of the plan.
-pub fn run_one<R: Scalar>(plan: &Plan, prepared: &Prepared<R>, run_id: u64) -> RunResult {
+/// A request to stop a batch, asked between runs, lane groups and every [`STOP_CHECK_STEPS`]
+/// steps of a run (what a stop signal sets; [`never`] for work that runs whole).
+pub type Stop<'a> = &'a (dyn Fn() -> bool + Sync);
+
+/// The stop request that never comes.
+pub fn never() -> bool {
+    false
+}
+
+/// Steps a run takes between two looks at the stop request: 2^16, some 30 ms of eight f32 lanes
+/// or of one f64 in-plane run on the reference machine.
+pub const STOP_CHECK_STEPS: u32 = 1 << 16;
+
+/// Calls `advance(first..end)` over steps `0..steps` in chunks of [`STOP_CHECK_STEPS`], asking
+/// `stop` before each; false when it stopped. The models resume at any step, so the chunks
+/// compute the bits one call would.
+pub fn advance_until(steps: u32, stop: Stop, mut advance: impl FnMut(Range<u32>)) -> bool {
+    let mut first = 0;
+    while first < steps {
+        if stop() {
+            return false;
+        }
+        let end = first.saturating_add(STOP_CHECK_STEPS).min(steps);
+        advance(first..end);
+        first = end;
+    }
+    true
+}
+
+/// Simulates one run of the plan (None if `stop` asked first).
+pub fn run_one<R: Scalar>(
+    plan: &Plan,
+    prepared: &Prepared<R>,
+    run_id: u64,
+    stop: Stop,
+) -> Option<RunResult> {
     let ix = plan.run_index(run_id);
-    run_at_speed(
+    run_at_speed_until(
         plan,
         prepared,
         ix.design_id,
         ix.terrain_id,
         plan.speeds_kmh[ix.speed_index],
+        stop,
     )
 }
 
@@ -175,36 +215,68 @@ pub fn run_at_speed<R: Scalar>(
     terrain_id: u64,
     speed_kmh: f64,
 ) -> RunResult {
+    run_at_speed_until(plan, prepared, design_id, terrain_id, speed_kmh, &never)
+        .expect("never stops")
+}
+
+/// [`run_at_speed`], abandoned (None) when `stop` asks between chunks of steps.
+pub fn run_at_speed_until<R: Scalar>(
+    plan: &Plan,
+    prepared: &Prepared<R>,
+    design_id: u64,
+    terrain_id: u64,
+    speed_kmh: f64,
+    stop: Stop,
+) -> Option<RunResult> {
     let Some(s) = run_setup(plan, prepared, design_id, terrain_id, speed_kmh) else {
-        return run_result(plan, design_id, None, 0);
+        return Some(run_result(plan, design_id, None, 0));
     };
     match (
         prepared.design(design_id),
         prepared.in_plane_design(design_id),
     ) {
         (Some(p), _) => {
-            let finished = simulate_quarter_car(
-                p,
-                &s.road,
-                s.dt_s,
-                s.steps,
-                s.metrics_from_step,
-                |_, _, _, _| {},
-            );
-            run_result(plan, design_id, Some(finished), s.steps)
+            let mut run = quarter_car_initial_state(p);
+            let done = advance_until(s.steps, stop, |steps| {
+                quarter_car_advance(
+                    p,
+                    &s.road,
+                    s.dt_s,
+                    &mut run,
+                    steps,
+                    s.steps,
+                    s.metrics_from_step,
+                    |_, _, _, _| {},
+                )
+            });
+            done.then(|| {
+                run_result(
+                    plan,
+                    design_id,
+                    Some(quarter_car_finish(p, &run, 0)),
+                    s.steps,
+                )
+            })
         }
         (None, Some(p)) => {
-            let (end, m) = simulate_in_plane(
-                p,
-                &s.road,
-                s.dt_s,
-                s.steps,
-                s.metrics_from_step,
-                |_, _, _| {},
-            );
-            in_plane_result(end, m, s.steps)
+            let mut run = in_plane_initial_state(p);
+            let done = advance_until(s.steps, stop, |steps| {
+                in_plane_advance(
+                    p,
+                    &s.road,
+                    s.dt_s,
+                    &mut run,
+                    steps.end,
+                    s.metrics_from_step,
+                    |_, _, _| {},
+                )
+            });
+            done.then(|| {
+                let (end, m) = in_plane_finish(p, &run);
+                in_plane_result(end, m, s.steps)
+            })
         }
-        (None, None) => run_result(plan, design_id, None, 0),
+        (None, None) => Some(run_result(plan, design_id, None, 0)),
     }
 }
 
@@ -214,31 +286,60 @@ pub fn run_range_scalar<R: Scalar>(
     prepared: &Prepared<R>,
     runs: Range<u64>,
 ) -> Vec<RunResult> {
-    runs.into_par_iter()
-        .map(|id| run_one(plan, prepared, id))
-        .collect()
+    run_range_scalar_until(plan, prepared, runs, &never).expect("never stops")
+}
+
+/// [`run_range_scalar`], abandoned (None) when `stop` asks.
+pub fn run_range_scalar_until<R: Scalar>(
+    plan: &Plan,
+    prepared: &Prepared<R>,
+    runs: Range<u64>,
+    stop: Stop,
+) -> Option<Vec<RunResult>> {
+    let done: Vec<Option<RunResult>> = runs
+        .into_par_iter()
+        .map(|id| run_one(plan, prepared, id, stop))
+        .collect();
+    done.into_iter().collect()
 }
 
 /// A precision the CPU engine runs in, with its fastest way through a range of runs.
 pub trait CpuPrecision: Scalar {
-    fn run_range(plan: &Plan, prepared: &Prepared<Self>, runs: Range<u64>) -> Vec<RunResult>;
+    fn run_range_until(
+        plan: &Plan,
+        prepared: &Prepared<Self>,
+        runs: Range<u64>,
+        stop: Stop,
+    ) -> Option<Vec<RunResult>>;
 }
 
 /// f32: quarter-car runs eight per lane group ([`super::lanes`]), bitwise equal to one run at a
 /// time; in-plane runs one at a time.
 impl CpuPrecision for f32 {
-    fn run_range(plan: &Plan, prepared: &Prepared<f32>, runs: Range<u64>) -> Vec<RunResult> {
+    fn run_range_until(
+        plan: &Plan,
+        prepared: &Prepared<f32>,
+        runs: Range<u64>,
+        stop: Stop,
+    ) -> Option<Vec<RunResult>> {
         match plan.model() {
-            ModelKind::QuarterCar => super::lanes::run_range_lanes(plan, prepared, runs),
-            ModelKind::InPlane => run_range_scalar(plan, prepared, runs),
+            ModelKind::QuarterCar => {
+                super::lanes::run_range_lanes_until(plan, prepared, runs, stop)
+            }
+            ModelKind::InPlane => run_range_scalar_until(plan, prepared, runs, stop),
         }
     }
 }
 
 /// f64, the reference: one run at a time.
 impl CpuPrecision for f64 {
-    fn run_range(plan: &Plan, prepared: &Prepared<f64>, runs: Range<u64>) -> Vec<RunResult> {
-        run_range_scalar(plan, prepared, runs)
+    fn run_range_until(
+        plan: &Plan,
+        prepared: &Prepared<f64>,
+        runs: Range<u64>,
+        stop: Stop,
+    ) -> Option<Vec<RunResult>> {
+        run_range_scalar_until(plan, prepared, runs, stop)
     }
 }
 
@@ -248,5 +349,16 @@ pub fn run_range<R: CpuPrecision>(
     prepared: &Prepared<R>,
     runs: Range<u64>,
 ) -> Vec<RunResult> {
-    R::run_range(plan, prepared, runs)
+    run_range_until(plan, prepared, runs, &never).expect("never stops")
+}
+
+/// [`run_range`], abandoned (None) when `stop` asks: between lane groups or runs, and every
+/// [`STOP_CHECK_STEPS`] steps inside them.
+pub fn run_range_until<R: CpuPrecision>(
+    plan: &Plan,
+    prepared: &Prepared<R>,
+    runs: Range<u64>,
+    stop: Stop,
+) -> Option<Vec<RunResult>> {
+    R::run_range_until(plan, prepared, runs, stop)
 }

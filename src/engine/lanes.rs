@@ -3,7 +3,7 @@
 //! share their discrete settings (law, actuator, spring and damper kind, PID sampling) are
 //! grouped eight at a time; every lane computes exactly what the scalar f32 engine computes.
 
-use super::cpu::{run_result, Prepared};
+use super::cpu::{advance_until, never, run_result, Prepared, Stop};
 use super::RunResult;
 use crate::metrics::comfort::{ComfortFilters, OnePole, Svf};
 use crate::model::control::ControlParams;
@@ -169,9 +169,10 @@ fn group_key(j: &Job) -> (u32, u32, u32, u32, u32, u32, u32) {
     )
 }
 
-/// Integrates up to eight jobs together; returns (slot, result) for each.
+/// Integrates up to eight jobs together; returns (slot, result) for each, or None if `stop`
+/// asked between chunks of steps.
 #[inline(always)]
-fn run_group(plan: &Plan, jobs: &[&Job]) -> Vec<(usize, RunResult)> {
+fn run_group(plan: &Plan, jobs: &[&Job], stop: Stop) -> Option<Vec<(usize, RunResult)>> {
     let lane = |i: usize| jobs[i.min(jobs.len() - 1)];
     let params: [&QuarterCarParams<f32>; LANES] = std::array::from_fn(|i| lane(i).params);
     let p = gather_quarter_car(&params).expect("groups share their discrete settings");
@@ -188,17 +189,23 @@ fn run_group(plan: &Plan, jobs: &[&Job]) -> Vec<(usize, RunResult)> {
     let metrics_from = U32x8(std::array::from_fn(|i| lane(i).metrics_from_step));
     let until = step_end.0.iter().copied().max().unwrap_or(0);
     let mut run = quarter_car_initial_state(&p);
-    quarter_car_advance(
-        &p,
-        &roads,
-        dt_s,
-        &mut run,
-        0..until,
-        step_end,
-        metrics_from,
-        |_, _, _, _| {},
-    );
-    jobs.iter()
+    let done = advance_until(until, stop, |steps| {
+        quarter_car_advance(
+            &p,
+            &roads,
+            dt_s,
+            &mut run,
+            steps,
+            step_end,
+            metrics_from,
+            |_, _, _, _| {},
+        )
+    });
+    if !done {
+        return None;
+    }
+    let results = jobs
+        .iter()
         .enumerate()
         .map(|(i, j)| {
             (
@@ -211,14 +218,19 @@ fn run_group(plan: &Plan, jobs: &[&Job]) -> Vec<(usize, RunResult)> {
                 ),
             )
         })
-        .collect()
+        .collect();
+    Some(results)
 }
 
 /// [`run_group`] compiled for AVX2 (eight f32 lanes in one register).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn run_group_avx2(plan: &Plan, jobs: &[&Job]) -> Vec<(usize, RunResult)> {
-    run_group(plan, jobs)
+unsafe fn run_group_avx2(
+    plan: &Plan,
+    jobs: &[&Job],
+    stop: Stop,
+) -> Option<Vec<(usize, RunResult)>> {
+    run_group(plan, jobs, stop)
 }
 
 /// Whether lane groups run the AVX2 build on this processor.
@@ -229,17 +241,31 @@ pub fn uses_avx2() -> bool {
     false
 }
 
-fn run_group_best(plan: &Plan, jobs: &[&Job]) -> Vec<(usize, RunResult)> {
+fn run_group_best(plan: &Plan, jobs: &[&Job], stop: Stop) -> Option<Vec<(usize, RunResult)>> {
+    if stop() {
+        return None;
+    }
     #[cfg(target_arch = "x86_64")]
     if uses_avx2() {
         // SAFETY: the CPU has AVX2, the only feature the function is compiled for.
-        return unsafe { run_group_avx2(plan, jobs) };
+        return unsafe { run_group_avx2(plan, jobs, stop) };
     }
-    run_group(plan, jobs)
+    run_group(plan, jobs, stop)
 }
 
 /// Simulates a range of runs in f32, eight per lane group, in parallel; results in run order.
 pub fn run_range_lanes(plan: &Plan, prepared: &Prepared<f32>, runs: Range<u64>) -> Vec<RunResult> {
+    run_range_lanes_until(plan, prepared, runs, &never).expect("never stops")
+}
+
+/// [`run_range_lanes`], abandoned (None) when `stop` asks: before each lane group and between
+/// chunks of its steps.
+pub fn run_range_lanes_until(
+    plan: &Plan,
+    prepared: &Prepared<f32>,
+    runs: Range<u64>,
+    stop: Stop,
+) -> Option<Vec<RunResult>> {
     let mut results: Vec<Option<RunResult>> = vec![None; (runs.end - runs.start) as usize];
     let mut jobs = Vec::new();
     for (slot, id) in runs.clone().enumerate() {
@@ -284,13 +310,22 @@ pub fn run_range_lanes(plan: &Plan, prepared: &Prepared<f32>, runs: Range<u64>) 
         groups.push(&rest[..n]);
         rest = &rest[n..];
     }
-    let done: Vec<Vec<(usize, RunResult)>> =
-        groups.par_iter().map(|g| run_group_best(plan, g)).collect();
-    for (slot, r) in done.into_iter().flatten() {
+    let done: Vec<Option<Vec<(usize, RunResult)>>> = groups
+        .par_iter()
+        .map(|g| run_group_best(plan, g, stop))
+        .collect();
+    for (slot, r) in done
+        .into_iter()
+        .collect::<Option<Vec<_>>>()?
+        .into_iter()
+        .flatten()
+    {
         results[slot] = Some(r);
     }
-    results
-        .into_iter()
-        .map(|r| r.expect("every run has a result"))
-        .collect()
+    Some(
+        results
+            .into_iter()
+            .map(|r| r.expect("every run has a result"))
+            .collect(),
+    )
 }

@@ -63,8 +63,9 @@ pub enum Engine {
 
 /// Runs one batch on the chosen engine. Under `auto` a GPU failure (device lost, out of memory,
 /// a run cut short) reruns the batch on the CPU engine with a warning on stderr. `stop` is asked
-/// between GPU dispatches; when it says so the batch is abandoned with an error (the caller
-/// says why). CPU batches run whole: the caller keeps them short.
+/// between GPU dispatches, and on the CPU between lane groups or runs and every
+/// [`cpu::STOP_CHECK_STEPS`] steps; when it says so the batch is abandoned with an error (the
+/// caller says why).
 pub fn run_batch<R: cpu::CpuPrecision>(
     plan: &crate::study::plan::Plan,
     engine: &Engine,
@@ -72,18 +73,22 @@ pub fn run_batch<R: cpu::CpuPrecision>(
     prepared_f32: Option<&cpu::Prepared<f32>>,
     runs: std::ops::Range<u64>,
     quiet: bool,
-    stop: &dyn Fn() -> bool,
+    stop: cpu::Stop,
 ) -> crate::error::Result<Vec<RunResult>> {
+    let stopped = || {
+        crate::error::Error::Run(format!(
+            "runs {}..{}: {}",
+            runs.start,
+            runs.end,
+            gpu::GpuError::Stopped
+        ))
+    };
+    let cpu = || cpu::run_range_until(plan, prepared, runs.clone(), stop).ok_or_else(stopped);
     match (engine, prepared_f32) {
         (Engine::Gpu(g, fallback), Some(p32)) => {
             match g.run_range_until(plan, p32, runs.clone(), stop) {
                 Ok(r) => Ok(r),
-                Err(gpu::GpuError::Stopped) => Err(crate::error::Error::Run(format!(
-                    "runs {}..{}: {}",
-                    runs.start,
-                    runs.end,
-                    gpu::GpuError::Stopped
-                ))),
+                Err(gpu::GpuError::Stopped) => Err(stopped()),
                 Err(e) if *fallback => {
                     if !quiet {
                         eprintln!(
@@ -91,7 +96,7 @@ pub fn run_batch<R: cpu::CpuPrecision>(
                             runs.start, runs.end
                         );
                     }
-                    Ok(cpu::run_range(plan, prepared, runs))
+                    cpu()
                 }
                 Err(e) => Err(crate::error::Error::Run(format!(
                     "{}: {e}",
@@ -99,6 +104,6 @@ pub fn run_batch<R: cpu::CpuPrecision>(
                 ))),
             }
         }
-        _ => Ok(cpu::run_range(plan, prepared, runs)),
+        _ => cpu(),
     }
 }

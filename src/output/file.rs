@@ -3,6 +3,7 @@
 //! file that looks complete is complete; read back for a projection of their columns.
 
 use crate::error::{Error, Result};
+use crate::output::target::{Partial, Target};
 use arrow::datatypes::Schema;
 use arrow::ipc::writer::FileWriter;
 use arrow::record_batch::RecordBatch;
@@ -13,7 +14,7 @@ use parquet::file::properties::WriterProperties;
 use parquet::format::KeyValue;
 use std::fs::File;
 use std::io::BufWriter;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 /// Rows per record batch of a result file (the last may be shorter), independent of how many
@@ -75,34 +76,34 @@ enum Writer {
     Parquet(Box<ArrowWriter<BufWriter<File>>>),
 }
 
-/// A result file being written under `.NAME.partial`, renamed to `NAME` by
-/// [`finish`](Self::finish). Dropped unfinished (an error, an interrupted run), it removes its
-/// temporary file.
+/// A result file being written to its [`Target`] under a hidden `.NAME.partial`, moved to its
+/// name by [`finish`](Self::finish). Dropped unfinished (an error, an interrupted run), or
+/// failing to finish, it removes its temporary file.
 pub struct ResultFile {
-    path: PathBuf,
-    partial: PathBuf,
+    partial: Partial,
     writer: Option<Writer>,
 }
 
 impl ResultFile {
     /// A file in the format its name asks for ([`Format::of_path`]).
-    pub fn create(path: &Path, schema: &Arc<Schema>) -> Result<ResultFile> {
-        ResultFile::create_as(path, schema, Format::of_path(path))
+    pub fn create(target: &Target, schema: &Arc<Schema>) -> Result<ResultFile> {
+        ResultFile::create_as(target, schema, Format::of_path(target.path()))
     }
 
     /// Creates the temporary file now, so an unwritable location fails before any simulation.
-    pub fn create_as(path: &Path, schema: &Arc<Schema>, format: Format) -> Result<ResultFile> {
-        let mut name = std::ffi::OsString::from(".");
-        name.push(path.file_name().unwrap_or_default());
-        name.push(".partial");
-        let partial = path.with_file_name(name);
-        let file = File::create(&partial).map_err(|e| {
-            Error::input(
-                path,
-                format!(
-                    "cannot write the output file (argument `-o`): {e}; expected a writable path"
-                ),
-            )
+    pub fn create_as(target: &Target, schema: &Arc<Schema>, format: Format) -> Result<ResultFile> {
+        let path = target.path();
+        let (partial, file) = Partial::create(target).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::ResourceBusy {
+                Error::Run(format!("{}: {e}", path.display()))
+            } else {
+                Error::input(
+                    path,
+                    format!(
+                        "cannot write the output file (argument `-o`): {e}; expected a writable path"
+                    ),
+                )
+            }
         })?;
         let fail = |e: String| Error::Run(format!("{}: {e}", path.display()));
         let out = BufWriter::new(file);
@@ -131,15 +132,18 @@ impl ResultFile {
             }
         };
         Ok(ResultFile {
-            path: path.to_path_buf(),
             partial,
             writer: Some(writer),
         })
     }
 
     pub fn write(&mut self, batch: &RecordBatch) -> Result<()> {
-        let fail =
-            |e: String| Error::Run(format!("{}: writing results: {e}", self.partial.display()));
+        let fail = |e: String| {
+            Error::Run(format!(
+                "{}: writing results: {e}",
+                self.partial.name().display()
+            ))
+        };
         match self.writer.as_mut() {
             Some(Writer::Arrow(w)) => w.write(batch).map_err(|e| fail(e.to_string())),
             Some(Writer::Parquet(w)) => w.write(batch).map_err(|e| fail(e.to_string())),
@@ -147,14 +151,11 @@ impl ResultFile {
         }
     }
 
-    /// Closes the file, syncs it to disk and moves it to its final name.
+    /// Closes the file, syncs it to disk and moves it to its final name; on any failure the
+    /// temporary is removed.
     pub fn finish(mut self) -> Result<()> {
-        let fail = |e: String| {
-            Error::Run(format!(
-                "{}: finishing results: {e}",
-                self.partial.display()
-            ))
-        };
+        let name = self.partial.name().display().to_string();
+        let fail = |e: String| Error::Run(format!("{name}: finishing results: {e}"));
         let out = match self.writer.take() {
             Some(Writer::Arrow(mut w)) => {
                 w.finish().map_err(|e| fail(e.to_string()))?;
@@ -163,25 +164,8 @@ impl ResultFile {
             Some(Writer::Parquet(w)) => w.into_inner().map_err(|e| fail(e.to_string()))?,
             None => return Err(fail("the file is already finished".into())),
         };
-        let done = out
-            .into_inner()
-            .map_err(|e| fail(e.to_string()))
-            .and_then(|f| f.sync_all().map_err(|e| fail(e.to_string())))
-            .and_then(|_| {
-                std::fs::rename(&self.partial, &self.path).map_err(|e| fail(e.to_string()))
-            });
-        if done.is_err() {
-            let _ = std::fs::remove_file(&self.partial);
-        }
-        done
-    }
-}
-
-impl Drop for ResultFile {
-    fn drop(&mut self) {
-        if self.writer.take().is_some() {
-            let _ = std::fs::remove_file(&self.partial);
-        }
+        let file = out.into_inner().map_err(|e| fail(e.to_string()))?;
+        self.partial.commit(file).map_err(|e| fail(e.to_string()))
     }
 }
 
@@ -236,50 +220,4 @@ pub fn read_file(
 /// Every record batch of a result file, all columns (tests and analysis).
 pub fn read_batches(path: &Path) -> Result<Vec<RecordBatch>> {
     read_file(path, |_| true).map(|(_, b)| b)
-}
-
-/// The result files of `paths` (files, or directories whose result files — named for a
-/// [`Format`] — are read in name order), keeping only the columns `keep` selects, as one table:
-/// a 10^7-row dataset read for a few columns needs only those columns' memory. Every file must
-/// have the first one's columns.
-pub fn read_columns(paths: &[PathBuf], keep: impl Fn(&str) -> bool) -> Result<RecordBatch> {
-    let mut files = Vec::new();
-    for p in paths {
-        if p.is_dir() {
-            let mut inside: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| Error::input(p, format!("cannot read the dataset directory: {e}")))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| Format::named(f).is_some())
-                .collect();
-            inside.sort();
-            files.extend(inside);
-        } else {
-            files.push(p.clone());
-        }
-    }
-    let mut schema: Option<Arc<Schema>> = None;
-    let mut batches = Vec::new();
-    for f in &files {
-        let (s, b) = read_file(f, &keep)?;
-        match &schema {
-            None => schema = Some(s),
-            Some(first) if first.fields() != s.fields() => {
-                return Err(Error::input(
-                    f,
-                    format!(
-                        "expected the columns of {} (the first file); the files belong to different studies",
-                        files[0].display()
-                    ),
-                ))
-            }
-            Some(_) => {}
-        }
-        batches.extend(b);
-    }
-    let schema = schema.ok_or_else(|| Error::Input {
-        file: "command line".into(),
-        message: "expected at least one result file".into(),
-    })?;
-    arrow::compute::concat_batches(&schema, &batches)
-        .map_err(|e| Error::Run(format!("reading the dataset: {e}")))
 }

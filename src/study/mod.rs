@@ -2,6 +2,7 @@
 //! axes to vary — `[[variant]]` cases, full-factorial `[sweep]` axes over any dotted path and
 //! sampled `[sample]` factors.
 
+pub mod limits;
 pub mod plan;
 pub mod sample;
 pub mod spec;
@@ -34,6 +35,8 @@ struct StudyFile {
     variant: Vec<toml::Table>,
     #[serde(default)]
     sample: Option<toml::Table>,
+    #[serde(default)]
+    limits: limits::Limits,
 }
 
 /// A parsed, validated study.
@@ -47,19 +50,104 @@ pub struct Study {
     pub variants: Vec<toml::Table>,
     /// The `[sample]` block, when the study samples design factors.
     pub sample: Option<sample::SampleSpec>,
+    /// The `[limits]` ceilings on the study's size.
+    pub limits: limits::Limits,
+}
+
+/// Most bytes of a study file: a study is a page or two of text, and 16 MiB still holds
+/// variant lists of a hundred thousand cases.
+pub const MAX_STUDY_BYTES: u64 = 16 << 20;
+
+/// The bytes of the regular file `path`, refused if it holds more than `max_bytes` (even if it
+/// grows while it is read). A directory, a FIFO or a device is refused before it is opened, so
+/// that neither a FIFO nor an endless device can block the read. `what` names the file in
+/// errors (`the study file`, `the profile (key \`terrain.file\`)`).
+pub fn read_regular_file(path: &Path, what: &str, max_bytes: u64) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let cannot = |e: std::io::Error| Error::input(path, format!("cannot read {what}: {e}"));
+    let meta = std::fs::metadata(path).map_err(cannot)?;
+    if !meta.is_file() {
+        return Err(Error::input(
+            path,
+            format!(
+                "expected {what} to be a regular file, got {}",
+                file_kind(meta.file_type())
+            ),
+        ));
+    }
+    let too_big = |got: String| {
+        Error::input(
+            path,
+            format!("expected {what} to hold at most {max_bytes} bytes, got {got}"),
+        )
+    };
+    if meta.len() > max_bytes {
+        return Err(too_big(format!("{} bytes", meta.len())));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(max_bytes + 1).read_to_end(&mut bytes))
+        .map_err(cannot)?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(too_big("more (it grew while it was read)".into()));
+    }
+    Ok(bytes)
+}
+
+/// What a file that is not a regular file is, for an error.
+fn file_kind(t: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a named pipe (FIFO)";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    if t.is_dir() {
+        "a directory"
+    } else {
+        "neither a regular file nor a directory"
+    }
 }
 
 impl Study {
-    /// Reads and parses a study file; unknown keys and wrong types are errors with line and column.
+    /// Reads and parses a study file (a regular file of at most [`MAX_STUDY_BYTES`]); unknown
+    /// keys and wrong types are errors with line and column.
     pub fn load(path: &Path) -> Result<Study> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::input(path, format!("cannot read the study file: {e}")))?;
+        let bytes = read_regular_file(path, "the study file", MAX_STUDY_BYTES)?;
+        let text = crate::text::utf8(bytes)
+            .map_err(|m| Error::input(path, format!("the study file: {m}")))?;
         Study::parse(path, text)
     }
 
+    /// Parses and validates the text of a study; `path` names it in errors.
     pub fn parse(path: &Path, text: String) -> Result<Study> {
         let file: StudyFile =
             toml::from_str(&text).map_err(|e| Error::input(path, e.to_string()))?;
+        let mut names = std::collections::HashMap::new();
+        for (i, v) in file.variant.iter().enumerate() {
+            let Some(name) = v.get("name").and_then(|n| n.as_str()) else {
+                continue;
+            };
+            if let Some(j) = names.insert(name, i) {
+                return Err(Error::input(
+                    path,
+                    format!(
+                        "key `variant[{i}].name`: expected a name no other variant has, got {} (the name of variant[{j}])",
+                        crate::text::quoted(name)
+                    ),
+                ));
+            }
+        }
         let base = Model {
             simulation: file.simulation,
             vehicle: file.vehicle,
@@ -76,6 +164,7 @@ impl Study {
             .map(sample::parse)
             .transpose()
             .map_err(|m| Error::input(path, m))?;
+        file.limits.validate().map_err(|m| Error::input(path, m))?;
         Ok(Study {
             path: path.to_path_buf(),
             text,
@@ -84,6 +173,7 @@ impl Study {
             sweep: file.sweep,
             variants: file.variant,
             sample,
+            limits: file.limits,
         })
     }
 }

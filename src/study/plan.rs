@@ -1,7 +1,8 @@
 //! The plan of a study: designs × terrain cases × speeds, each run a fully resolved parameter
 //! set. A run's index fixes its design, terrain and speed, so shards and batches agree.
 
-use super::sample::{SampleSpec, Sampler};
+use super::limits::{self, over, Limits, Size};
+use super::sample::{Method, SampleSpec, Sampler};
 use super::spec::{Model, ModelKind, Terrain, G_MPS2};
 use super::Study;
 use crate::error::{Error, Result};
@@ -79,6 +80,8 @@ pub struct Plan {
     pub designs: Vec<Design>,
     pub terrains: Vec<TerrainCase>,
     pub speeds_kmh: Vec<f64>,
+    /// Runs, steps, terrain samples and row bytes, checked against the study's `[limits]`.
+    pub size: Size,
 }
 
 /// The design's linearisation at static (its dt bound and static travel). In-plane designs
@@ -136,8 +139,14 @@ fn resolve(base: &toml::Table, overrides: &[(&str, &Value)]) -> std::result::Res
         .map_err(|e| e.to_string().trim().to_string())
 }
 
-/// Values of one sweep entry: a list, or `{ from, to, steps }` evenly spaced (both ends included).
-fn axis_values(key: &str, v: &Value) -> std::result::Result<Vec<Value>, String> {
+/// Values of one sweep entry: a list, or `{ from, to, steps }` evenly spaced (both ends
+/// included), at most `max` of them (the ceiling `[limits] limit`), counted before they are made.
+fn axis_values(
+    key: &str,
+    v: &Value,
+    limit: &str,
+    max: u64,
+) -> std::result::Result<Vec<Value>, String> {
     let values = match v {
         Value::Array(a) => a.clone(),
         Value::Table(t) => {
@@ -161,6 +170,15 @@ fn axis_values(key: &str, v: &Value) -> std::result::Result<Vec<Value>, String> 
                 .ok_or_else(|| {
                     format!("key `sweep.\"{key}\".steps`: expected an integer of at least 1")
                 })?;
+            if steps as u64 > max {
+                return Err(over(
+                    &format!("key `sweep.\"{key}\".steps`"),
+                    "the number of values",
+                    steps,
+                    limit,
+                    max,
+                ));
+            }
             (0..steps)
                 .map(|i| {
                     let f = if steps == 1 {
@@ -289,6 +307,228 @@ fn digits(mut index: usize, sizes: &[usize]) -> Vec<usize> {
     out
 }
 
+/// The key of a sweep axis (`variant` for the variants).
+fn axis_key(name: &str) -> String {
+    match name {
+        "variant" => "variant".into(),
+        "speed_kmh" => "sweep.speed_kmh".into(),
+        _ => format!("sweep.\"{name}\""),
+    }
+}
+
+/// The key of the factor with the most values (`study` when there is none).
+fn largest(factors: &[(String, u64)]) -> &str {
+    factors
+        .iter()
+        .max_by_key(|(_, n)| *n)
+        .map_or("study", |(k, _)| k.as_str())
+}
+
+/// The product of `factors` (key, count) in checked arithmetic, or an error naming the largest
+/// factor when it exceeds `max` (the ceiling `[limits] limit`).
+fn product(
+    factors: &[(String, u64)],
+    what: &str,
+    limit: &str,
+    max: u64,
+) -> std::result::Result<u64, String> {
+    let n = factors
+        .iter()
+        .try_fold(1u64, |acc, (_, k)| acc.checked_mul(*k));
+    if let Some(n) = n.filter(|&n| n <= max) {
+        return Ok(n);
+    }
+    let terms: Vec<String> = factors.iter().map(|(k, n)| format!("{n} ({k})")).collect();
+    Err(over(
+        &format!("key `{}`", largest(factors)),
+        &format!("the number of {what}, {},", terms.join(" × ")),
+        n.map_or("more than 2^64".to_string(), |n| n.to_string()),
+        limit,
+        max,
+    ))
+}
+
+/// Counts every terrain case's profile samples ([`Terrain::samples`]) into `size`, refusing a
+/// profile or a total over `[limits] max_terrain_samples` (NaN and infinite counts included).
+fn size_terrains(
+    size: &mut Size,
+    terrains: &[TerrainCase],
+    spacing_m: f64,
+    lim: &Limits,
+) -> std::result::Result<(), String> {
+    let max = lim.max_terrain_samples;
+    for (t, case) in terrains.iter().enumerate() {
+        let n = case.terrain.samples(spacing_m);
+        let total = size.terrain_samples.checked_add(n as u64);
+        if !(n <= max as f64) || total.is_none_or(|s| s > max) {
+            let what = if n <= max as f64 {
+                format!("the samples of the profiles of terrain cases 0 to {t}")
+            } else {
+                format!(
+                    "the profile of terrain case {t} ({} m: {}) at simulation.terrain_spacing_m = {spacing_m} m; its number of samples",
+                    case.terrain.length_m(),
+                    case.terrain.length_keys()
+                )
+            };
+            let size = total.filter(|_| n <= max as f64).map_or(n, |s| s as f64);
+            return Err(over(
+                "key `simulation.terrain_spacing_m` or the course's length",
+                &what,
+                format!("{size:.4e}"),
+                "max_terrain_samples",
+                max,
+            ));
+        }
+        size.terrain_samples = total.unwrap_or(u64::MAX);
+        size.max_profile_samples = size.max_profile_samples.max(n as u64);
+    }
+    Ok(())
+}
+
+/// Counts the steps of every run into `size` (the plan's order: design, terrain, speed),
+/// refusing a run over `[limits] max_steps_per_run`, a run whose metrics window holds less than
+/// one step, and a total over `[limits] max_run_steps`. A design with a fixed
+/// `simulation.duration_s` is counted once for all its runs.
+fn size_runs(
+    size: &mut Size,
+    designs: &[Design],
+    terrains: &[TerrainCase],
+    speeds_kmh: &[f64],
+    lim: &Limits,
+) -> std::result::Result<(), String> {
+    let (mut min, mut max) = (u32::MAX, 0u32);
+    let per_design = (terrains.len() * speeds_kmh.len()) as u64;
+    for (d, design) in designs.iter().enumerate() {
+        let DesignState::Ready(model, _) = &design.state else {
+            continue;
+        };
+        let fixed = model.simulation.duration_s > 0.0;
+        for (t, case) in terrains
+            .iter()
+            .enumerate()
+            .take(if fixed { 1 } else { usize::MAX })
+        {
+            for (s, &v) in speeds_kmh
+                .iter()
+                .enumerate()
+                .take(if fixed { 1 } else { usize::MAX })
+            {
+                let run = (d as u64 * terrains.len() as u64 + t as u64) * speeds_kmh.len() as u64
+                    + s as u64;
+                let steps = check_run(model, &case.terrain, v, run, lim)?;
+                let runs = if fixed { per_design } else { 1 };
+                size.run_steps = (steps as u64)
+                    .checked_mul(runs)
+                    .and_then(|n| size.run_steps.checked_add(n))
+                    .filter(|&n| n <= lim.max_run_steps)
+                    .ok_or_else(|| {
+                        over(
+                            "key `simulation.dt_s` or the runs' length",
+                            &format!("the run-steps of runs 0 to {}", run + runs - 1),
+                            format!("more than {}", lim.max_run_steps),
+                            "max_run_steps",
+                            lim.max_run_steps,
+                        )
+                    })?;
+                (min, max) = (min.min(steps), max.max(steps));
+            }
+        }
+    }
+    (size.min_steps, size.max_steps) = if max > 0 { (min, max) } else { (0, 0) };
+    Ok(())
+}
+
+/// The steps of run `run` (design `model` over `terrain` at `speed_kmh`), refused over
+/// `[limits] max_steps_per_run` or with a metrics window of less than one step.
+fn check_run(
+    model: &Model,
+    terrain: &Terrain,
+    speed_kmh: f64,
+    run: u64,
+    lim: &Limits,
+) -> std::result::Result<u32, String> {
+    let sim = &model.simulation;
+    let duration_s = run_duration_s(model, terrain, speed_kmh);
+    let how = if sim.duration_s > 0.0 {
+        format!("simulation.duration_s = {duration_s} s")
+    } else {
+        format!(
+            "simulation.duration_s = 0: the time to cross the {} m course ({}) at speed_kmh = {speed_kmh}",
+            terrain.length_m(),
+            terrain.length_keys()
+        )
+    };
+    let steps = run_steps_f64(model, terrain, speed_kmh);
+    if !(steps <= lim.max_steps_per_run as f64) {
+        return Err(over(
+            if sim.duration_s > 0.0 {
+                "keys `simulation.duration_s` and `simulation.dt_s`"
+            } else {
+                "keys `speed_kmh`, `simulation.dt_s` and the course's length"
+            },
+            &format!(
+                "run {run} lasts {duration_s} s ({how}) in steps of simulation.dt_s = {} s; its number of steps",
+                sim.dt_s
+            ),
+            format!("{steps:.4e}"),
+            "max_steps_per_run",
+            lim.max_steps_per_run,
+        ));
+    }
+    if !(duration_s - sim.metrics_from_s >= sim.dt_s) {
+        return Err(format!(
+            "keys `simulation.metrics_from_s` and `simulation.duration_s`: the metrics window of run {run} is empty: the run lasts {duration_s} s ({how}) and metrics start at simulation.metrics_from_s = {} s, which leaves less than one step of {} s; expected metrics_from_s at most the run's duration less one step",
+            sim.metrics_from_s, sim.dt_s
+        ));
+    }
+    Ok(steps as u32)
+}
+
+/// Refuses a plan whose estimated memory on the engine that holds most exceeds
+/// `[limits] max_memory_bytes`.
+fn check_memory(size: &Size, design_axes: u64, lim: &Limits) -> std::result::Result<(), String> {
+    let m = [
+        limits::cpu_holding(false),
+        limits::cpu_holding(true),
+        limits::GPU_HOLDING,
+    ]
+    .map(|h| size.memory(h, design_axes))
+    .into_iter()
+    .max_by_key(|m| m.total())
+    .expect("three holdings");
+    if m.total() <= lim.max_memory_bytes {
+        return Ok(());
+    }
+    Err(over(
+        "the study's size",
+        &format!(
+            "the estimated memory of a run ({} designs: {}, profiles: {}, batches: {}, process: {})",
+            size.designs,
+            limits::bytes_label(m.designs),
+            limits::bytes_label(m.profiles),
+            limits::bytes_label(m.batches),
+            limits::bytes_label(m.process)
+        ),
+        format!("{} B", m.total()),
+        "max_memory_bytes",
+        lim.max_memory_bytes,
+    ))
+}
+
+/// Simulated duration of a run: `simulation.duration_s`, or the time to cross the course.
+fn run_duration_s(model: &Model, terrain: &Terrain, speed_kmh: f64) -> f64 {
+    if model.simulation.duration_s > 0.0 {
+        model.simulation.duration_s
+    } else {
+        terrain.length_m() / (speed_kmh / 3.6)
+    }
+}
+
+/// RK4 steps of a run, ceil(duration / dt), in f64 (inf or NaN for a degenerate run).
+fn run_steps_f64(model: &Model, terrain: &Terrain, speed_kmh: f64) -> f64 {
+    (run_duration_s(model, terrain, speed_kmh) / model.simulation.dt_s).ceil()
+}
+
 impl Plan {
     pub fn new(study: Study) -> Result<Plan> {
         let file = study.path.clone();
@@ -330,8 +570,16 @@ impl Plan {
                 origin: "variant".into(),
             });
         }
+        let lim = study.limits.clone();
         for (key, v) in &study.sweep {
-            let values = axis_values(key, v).map_err(bad)?;
+            let (limit, max) = if key == "speed_kmh" {
+                ("max_runs", lim.max_runs)
+            } else if key.starts_with("terrain.") {
+                ("max_terrains", lim.max_terrains)
+            } else {
+                ("max_designs", lim.max_designs)
+            };
+            let values = axis_values(key, v, limit, max).map_err(bad)?;
             if key == "speed_kmh" {
                 speeds_kmh = values
                     .iter()
@@ -390,22 +638,79 @@ impl Plan {
         // every sampled factor (the sample point's index).
         let mut sizes: Vec<usize> = design_axes.iter().map(|a| a.values.len()).collect();
         let n_fixed_axes = design_axes.len();
+        // The counts, from the axes' lengths, before any design, sample or case is made.
+        let mut design_factors: Vec<(String, u64)> = design_axes
+            .iter()
+            .map(|a| (axis_key(&a.name), a.values.len() as u64))
+            .collect();
+        if let Some(spec) = &study.sample {
+            let points = match spec.method {
+                Method::Grid => Sampler::new(spec, study.info.seed).count(),
+                _ => spec.count,
+            };
+            let key = if spec.method == Method::Grid {
+                "sample.levels"
+            } else {
+                "sample.count"
+            };
+            design_factors.push((key.into(), points as u64));
+        }
+        let terrain_factors: Vec<(String, u64)> = terrain_axes
+            .iter()
+            .map(|a| (axis_key(&a.name), a.values.len() as u64))
+            .collect();
+        let n_designs =
+            product(&design_factors, "designs", "max_designs", lim.max_designs).map_err(&bad)?;
+        let n_terrains = product(
+            &terrain_factors,
+            "terrain cases",
+            "max_terrains",
+            lim.max_terrains,
+        )
+        .map_err(&bad)?;
+        let run_factors = [
+            (format!("{} (designs)", largest(&design_factors)), n_designs),
+            (
+                format!("{} (terrain cases)", largest(&terrain_factors)),
+                n_terrains,
+            ),
+            (axis_key("speed_kmh"), speeds_kmh.len() as u64),
+        ];
+        let runs = product(&run_factors, "runs", "max_runs", lim.max_runs).map_err(&bad)?;
+        // Each sampled factor is a design axis holding one value per sample point.
+        let (sampled_factors, points) = match (&study.sample, design_factors.last()) {
+            (Some(spec), Some(&(_, points))) => (spec.factors.len(), points),
+            _ => (0, 0),
+        };
+        let n_axes = design_axes.len() + sampled_factors;
+        let mut size = Size {
+            designs: n_designs,
+            terrains: n_terrains,
+            speeds: speeds_kmh.len() as u64,
+            runs,
+            axis_values: design_axes
+                .iter()
+                .map(|a| a.values.len() as u64)
+                .sum::<u64>()
+                + sampled_factors as u64 * points,
+            row_bytes: limits::row_bytes(
+                n_axes,
+                terrain_axes.len(),
+                match model_kind {
+                    ModelKind::QuarterCar => 0,
+                    ModelKind::InPlane => study.base.in_plane.station_positions_m.len(),
+                },
+            ),
+            ..Size::default()
+        };
+        check_memory(&size, n_axes as u64, &lim).map_err(&bad)?;
         if let Some(spec) = &study.sample {
             let sampled = sampled_axes(spec, &base, &study, &variant_overrides, &design_axes)
                 .map_err(&bad)?;
             sizes.push(sampled[0].values.len());
             design_axes.extend(sampled);
         }
-        let n_designs = sizes
-            .iter()
-            .try_fold(1usize, |acc, &n| acc.checked_mul(n))
-            .filter(|&n| n <= u32::MAX as usize)
-            .ok_or_else(|| {
-                bad(format!(
-                    "the study has more than {} designs (variants × sweep × sample points)",
-                    u32::MAX
-                ))
-            })?;
+        let n_designs = n_designs as usize;
         let mut designs = Vec::with_capacity(n_designs);
         for d in 0..n_designs {
             let mut axis_index = digits(d, &sizes);
@@ -441,10 +746,9 @@ impl Plan {
             designs.push(Design { state, axis_index });
         }
         let tsizes: Vec<usize> = terrain_axes.iter().map(|a| a.values.len()).collect();
-        let n_terrains: usize = tsizes.iter().product();
-        let mut terrains = Vec::with_capacity(n_terrains);
+        let mut terrains = Vec::with_capacity(n_terrains as usize);
         let mut measured = std::collections::HashMap::new();
-        for t in 0..n_terrains {
+        for t in 0..n_terrains as usize {
             let axis_index = digits(t, &tsizes);
             let ov: Vec<(&str, &Value)> = terrain_axes
                 .iter()
@@ -461,6 +765,15 @@ impl Plan {
                 axis_index,
             });
         }
+        size_terrains(
+            &mut size,
+            &terrains,
+            study.base.simulation.terrain_spacing_m,
+            &lim,
+        )
+        .map_err(&bad)?;
+        size_runs(&mut size, &designs, &terrains, &speeds_kmh, &lim).map_err(&bad)?;
+        check_memory(&size, design_axes.len() as u64, &lim).map_err(&bad)?;
         Ok(Plan {
             study,
             design_axes,
@@ -468,6 +781,7 @@ impl Plan {
             designs,
             terrains,
             speeds_kmh,
+            size,
         })
     }
 
@@ -487,7 +801,7 @@ impl Plan {
     }
 
     pub fn runs(&self) -> u64 {
-        (self.designs.len() * self.terrains.len() * self.speeds_kmh.len()) as u64
+        self.size.runs
     }
 
     /// run_id = (design_id · terrains + terrain_id) · speeds + speed index.
@@ -504,16 +818,13 @@ impl Plan {
 
     /// Simulated duration of a run: `simulation.duration_s`, or the time to cross the course.
     pub fn duration_s(&self, model: &Model, terrain: &Terrain, speed_kmh: f64) -> f64 {
-        if model.simulation.duration_s > 0.0 {
-            model.simulation.duration_s
-        } else {
-            terrain.length_m() / (speed_kmh / 3.6)
-        }
+        run_duration_s(model, terrain, speed_kmh)
     }
 
-    /// Number of RK4 steps of a run.
+    /// Number of RK4 steps of a run (the plan's runs are bounded by `[limits]`; other speeds,
+    /// such as a ride-limit search's, saturate at u32::MAX).
     pub fn steps(&self, model: &Model, terrain: &Terrain, speed_kmh: f64) -> u32 {
-        (self.duration_s(model, terrain, speed_kmh) / model.simulation.dt_s).ceil() as u32
+        run_steps_f64(model, terrain, speed_kmh) as u32
     }
 
     /// RK4 steps of run `run_id` (0 for a design that is not simulated).

@@ -375,9 +375,10 @@ pub enum Amplitudes {
 
 /// `[terrain]`: the course (DESIGN §3.5). Amplitude convention: `amplitude_m` of `sine` is the
 /// semi-amplitude (z = A sin 2πx/λ, peak-to-peak 2A); the `height_m` of every other shape is the
-/// crest height above the flat (peak-to-trough).
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+/// crest height above the flat (peak-to-trough). Which fields each kind requires and the defaults
+/// of the others are in [`TERRAIN_KINDS`], which reads the `[terrain]` table.
+#[derive(Clone, Debug, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum Terrain {
     /// Flat road of the given length.
     Flat { length_m: f64 },
@@ -386,9 +387,7 @@ pub enum Terrain {
         wavelength_m: f64,
         amplitude_m: f64,
         waves: u32,
-        #[serde(default = "lead_in")]
         lead_in_m: f64,
-        #[serde(default = "lead_out")]
         lead_out_m: f64,
     },
     /// `waves` continuous periods of z = (h/2)(1 − cos 2π x/λ).
@@ -396,18 +395,14 @@ pub enum Terrain {
         wavelength_m: f64,
         height_m: f64,
         waves: u32,
-        #[serde(default = "lead_in")]
         lead_in_m: f64,
-        #[serde(default = "lead_out")]
         lead_out_m: f64,
     },
     /// One half-sine bump z = h sin(π x/L).
     HalfSineBump {
         length_m: f64,
         height_m: f64,
-        #[serde(default = "lead_in")]
         lead_in_m: f64,
-        #[serde(default = "lead_out")]
         lead_out_m: f64,
     },
     /// Ramp up over `ramp_m`, flat top `top_m`, ramp down over `ramp_m`.
@@ -415,17 +410,13 @@ pub enum Terrain {
         ramp_m: f64,
         top_m: f64,
         height_m: f64,
-        #[serde(default = "lead_in")]
         lead_in_m: f64,
-        #[serde(default = "lead_out")]
         lead_out_m: f64,
     },
     /// A step of `height_m` (negative: a step down) that stays for the rest of the course.
     Step {
         height_m: f64,
-        #[serde(default = "lead_in")]
         lead_in_m: f64,
-        #[serde(default = "lead_out")]
         lead_out_m: f64,
     },
     /// An ISO 8608 random profile `length_m` long: G_d(n) = G_d(n0) (n/n0)^−w with n0 = 0.1
@@ -438,26 +429,16 @@ pub enum Terrain {
     /// bin carries exactly its PSD, ISO 8608's sum of sinusoids) or `random` (Rayleigh
     /// amplitudes, a Gaussian process whose realisations scatter as real roads of the class do).
     Iso8608 {
-        #[serde(default)]
         realisation: u32,
-        #[serde(default)]
         amplitudes: Amplitudes,
-        #[serde(default)]
         class: Option<String>,
-        #[serde(default)]
         gd_n0_m3: Option<f64>,
-        #[serde(default = "waviness")]
         waviness: f64,
-        #[serde(default = "n_min")]
         n_min_cycles_per_m: f64,
-        #[serde(default = "n_max")]
         n_max_cycles_per_m: f64,
         length_m: f64,
-        #[serde(default = "fade")]
         fade_m: f64,
-        #[serde(default = "lead_in")]
         lead_in_m: f64,
-        #[serde(default = "lead_out")]
         lead_out_m: f64,
     },
     /// An off-road course given by its RMS elevation in the NRMM convention: `rms_m` is the rms
@@ -467,23 +448,15 @@ pub enum Terrain {
     /// With `amplitudes = "random"` the bins' amplitudes are Rayleigh-distributed as for
     /// `iso8608`, then scaled together so that each realisation keeps that detrended rms.
     RmsElevation {
-        #[serde(default)]
         realisation: u32,
-        #[serde(default)]
         amplitudes: Amplitudes,
         rms_m: f64,
-        #[serde(default = "waviness")]
         waviness: f64,
-        #[serde(default = "n_min")]
         n_min_cycles_per_m: f64,
-        #[serde(default = "n_max")]
         n_max_cycles_per_m: f64,
         length_m: f64,
-        #[serde(default = "fade")]
         fade_m: f64,
-        #[serde(default = "lead_in")]
         lead_in_m: f64,
-        #[serde(default = "lead_out")]
         lead_out_m: f64,
     },
     /// A measured profile: columns `x_m` and `z_m` of a CSV file (a header line naming them;
@@ -493,13 +466,9 @@ pub enum Terrain {
     /// z = 0 after the flat lead-in; it holds its last elevation over the lead-out.
     Measured {
         file: String,
-        #[serde(default)]
         start_m: f64,
-        #[serde(default)]
         length_m: Option<f64>,
-        #[serde(default = "lead_in")]
         lead_in_m: f64,
-        #[serde(default = "lead_out")]
         lead_out_m: f64,
         /// The samples, read by the plan (not part of the study text).
         #[serde(skip)]
@@ -509,9 +478,7 @@ pub enum Terrain {
     Pothole {
         length_m: f64,
         depth_m: f64,
-        #[serde(default = "lead_in")]
         lead_in_m: f64,
-        #[serde(default = "lead_out")]
         lead_out_m: f64,
     },
 }
@@ -553,6 +520,208 @@ impl Default for Terrain {
             waves: 7,
             lead_in_m: lead_in(),
             lead_out_m: lead_out(),
+        }
+    }
+}
+
+/// Reads one `[terrain]` kind's fields from its table.
+type ReadKind = fn(&mut TerrainFields) -> Result<Terrain, String>;
+
+/// Every `[terrain]` kind: its `kind` name and how its fields are read, with their defaults.
+pub const TERRAIN_KINDS: [(&str, ReadKind); 10] = [
+    ("flat", |f| {
+        Ok(Terrain::Flat {
+            length_m: f.required("length_m")?,
+        })
+    }),
+    ("sine", |f| {
+        Ok(Terrain::Sine {
+            wavelength_m: f.required("wavelength_m")?,
+            amplitude_m: f.required("amplitude_m")?,
+            waves: f.required("waves")?,
+            lead_in_m: f.or("lead_in_m", lead_in())?,
+            lead_out_m: f.or("lead_out_m", lead_out())?,
+        })
+    }),
+    ("haversine", |f| {
+        Ok(Terrain::Haversine {
+            wavelength_m: f.required("wavelength_m")?,
+            height_m: f.required("height_m")?,
+            waves: f.required("waves")?,
+            lead_in_m: f.or("lead_in_m", lead_in())?,
+            lead_out_m: f.or("lead_out_m", lead_out())?,
+        })
+    }),
+    ("half-sine-bump", |f| {
+        Ok(Terrain::HalfSineBump {
+            length_m: f.required("length_m")?,
+            height_m: f.required("height_m")?,
+            lead_in_m: f.or("lead_in_m", lead_in())?,
+            lead_out_m: f.or("lead_out_m", lead_out())?,
+        })
+    }),
+    ("trapezoid", |f| {
+        Ok(Terrain::Trapezoid {
+            ramp_m: f.required("ramp_m")?,
+            top_m: f.required("top_m")?,
+            height_m: f.required("height_m")?,
+            lead_in_m: f.or("lead_in_m", lead_in())?,
+            lead_out_m: f.or("lead_out_m", lead_out())?,
+        })
+    }),
+    ("step", |f| {
+        Ok(Terrain::Step {
+            height_m: f.required("height_m")?,
+            lead_in_m: f.or("lead_in_m", lead_in())?,
+            lead_out_m: f.or("lead_out_m", lead_out())?,
+        })
+    }),
+    ("iso8608", |f| {
+        Ok(Terrain::Iso8608 {
+            realisation: f.or("realisation", 0)?,
+            amplitudes: f.or("amplitudes", Amplitudes::default())?,
+            class: f.optional("class")?,
+            gd_n0_m3: f.optional("gd_n0_m3")?,
+            waviness: f.or("waviness", waviness())?,
+            n_min_cycles_per_m: f.or("n_min_cycles_per_m", n_min())?,
+            n_max_cycles_per_m: f.or("n_max_cycles_per_m", n_max())?,
+            length_m: f.required("length_m")?,
+            fade_m: f.or("fade_m", fade())?,
+            lead_in_m: f.or("lead_in_m", lead_in())?,
+            lead_out_m: f.or("lead_out_m", lead_out())?,
+        })
+    }),
+    ("rms-elevation", |f| {
+        Ok(Terrain::RmsElevation {
+            realisation: f.or("realisation", 0)?,
+            amplitudes: f.or("amplitudes", Amplitudes::default())?,
+            rms_m: f.required("rms_m")?,
+            waviness: f.or("waviness", waviness())?,
+            n_min_cycles_per_m: f.or("n_min_cycles_per_m", n_min())?,
+            n_max_cycles_per_m: f.or("n_max_cycles_per_m", n_max())?,
+            length_m: f.required("length_m")?,
+            fade_m: f.or("fade_m", fade())?,
+            lead_in_m: f.or("lead_in_m", lead_in())?,
+            lead_out_m: f.or("lead_out_m", lead_out())?,
+        })
+    }),
+    ("measured", |f| {
+        Ok(Terrain::Measured {
+            file: f.required("file")?,
+            start_m: f.or("start_m", 0.0)?,
+            length_m: f.optional("length_m")?,
+            lead_in_m: f.or("lead_in_m", lead_in())?,
+            lead_out_m: f.or("lead_out_m", lead_out())?,
+            samples: Default::default(),
+        })
+    }),
+    ("pothole", |f| {
+        Ok(Terrain::Pothole {
+            length_m: f.required("length_m")?,
+            depth_m: f.required("depth_m")?,
+            lead_in_m: f.or("lead_in_m", lead_in())?,
+            lead_out_m: f.or("lead_out_m", lead_out())?,
+        })
+    }),
+];
+
+/// What a `[terrain]` field of this type holds, for the error that it is missing.
+pub trait FieldType: serde::de::DeserializeOwned {
+    const EXPECTED: &'static str;
+}
+impl FieldType for f64 {
+    const EXPECTED: &'static str = "a number";
+}
+impl FieldType for u32 {
+    const EXPECTED: &'static str = "a non-negative integer";
+}
+impl FieldType for String {
+    const EXPECTED: &'static str = "a string";
+}
+
+/// The fields of one `[terrain]` table, taken one key at a time so that each error names its
+/// key (`terrain.length_m`), what was expected and what was given.
+pub struct TerrainFields {
+    kind: &'static str,
+    table: toml::Table,
+    known: Vec<&'static str>,
+}
+
+impl TerrainFields {
+    fn optional<T: serde::de::DeserializeOwned>(
+        &mut self,
+        key: &'static str,
+    ) -> Result<Option<T>, String> {
+        self.known.push(key);
+        self.table
+            .remove(key)
+            .map(|v| {
+                v.try_into()
+                    .map_err(|e| format!("key `terrain.{key}`: {}", e.message().trim()))
+            })
+            .transpose()
+    }
+    fn or<T: serde::de::DeserializeOwned>(
+        &mut self,
+        key: &'static str,
+        default: T,
+    ) -> Result<T, String> {
+        Ok(self.optional(key)?.unwrap_or(default))
+    }
+    fn required<T: FieldType>(&mut self, key: &'static str) -> Result<T, String> {
+        self.optional(key)?.ok_or_else(|| {
+            format!(
+                "key `terrain.{key}`: expected {} (a `{}` course needs it), got none",
+                T::EXPECTED,
+                self.kind
+            )
+        })
+    }
+}
+
+/// `names` as a list for an error: `a`, `b`, `c`.
+fn listed(names: impl IntoIterator<Item = &'static str>) -> String {
+    names
+        .into_iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl<'de> Deserialize<'de> for Terrain {
+    /// In two steps, `kind` and then that kind's fields, so that each error names its key
+    /// (serde's internally tagged enums name none).
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let mut table = toml::Table::deserialize(deserializer)?;
+        let kinds = || listed(TERRAIN_KINDS.iter().map(|k| k.0));
+        let kind = table.remove("kind");
+        let Some(&(kind, read)) = TERRAIN_KINDS
+            .iter()
+            .find(|k| kind.as_ref().and_then(|v| v.as_str()) == Some(k.0))
+        else {
+            let got = match &kind {
+                None => "none".to_string(),
+                Some(toml::Value::String(s)) => crate::text::quoted(s),
+                Some(v) => crate::text::excerpt(v.to_string().as_bytes()),
+            };
+            return Err(serde::de::Error::custom(format!(
+                "key `terrain.kind`: expected one of {}, got {got}",
+                kinds()
+            )));
+        };
+        let mut fields = TerrainFields {
+            kind,
+            table,
+            known: Vec::new(),
+        };
+        let terrain = read(&mut fields).map_err(serde::de::Error::custom)?;
+        match fields.table.keys().next() {
+            Some(k) => Err(serde::de::Error::custom(format!(
+                "key `terrain.{}`: unknown for a `{kind}` course; expected `kind` or one of {}",
+                crate::text::excerpt(k.as_bytes()),
+                listed(fields.known)
+            ))),
+            None => Ok(terrain),
         }
     }
 }
@@ -633,12 +802,17 @@ struct Checker {
 }
 
 impl Checker {
+    /// Checks a number: `ok` and finite.
     fn check(&mut self, key: &str, v: f64, ok: bool, expected: &str) {
-        if !ok || !v.is_finite() {
+        self.check_given(key, v, ok && v.is_finite(), expected);
+    }
+    /// Checks any setting; `got` shows what was given (strings quoted with [`crate::text::quoted`]).
+    fn check_given(&mut self, key: &str, got: impl std::fmt::Display, ok: bool, expected: &str) {
+        if !ok {
             self.errors.push(RangeError {
                 key: key.to_string(),
                 expected: expected.to_string(),
-                got: format!("{v}"),
+                got: got.to_string(),
             });
         }
     }
@@ -903,9 +1077,9 @@ impl Model {
             "length in m",
         );
         let n = ip.station_positions_m.len();
-        c.check(
+        c.check_given(
             "in_plane.station_positions_m",
-            n as f64,
+            format!("{n} stations"),
             (1..=MAX_STATIONS).contains(&n),
             &format!("1 to {MAX_STATIONS} stations"),
         );
@@ -965,12 +1139,7 @@ impl Terrain {
             } => {
                 c.positive("terrain.wavelength_m", *wavelength_m, "length in m");
                 c.non_negative("terrain.amplitude_m", *amplitude_m, "amplitude in m");
-                c.check(
-                    "terrain.waves",
-                    *waves as f64,
-                    *waves >= 1,
-                    "at least 1 wave",
-                );
+                c.check_given("terrain.waves", waves, *waves >= 1, "at least 1 wave");
                 (*lead_in_m, *lead_out_m)
             }
             Terrain::Haversine {
@@ -981,12 +1150,7 @@ impl Terrain {
                 lead_out_m,
             } => {
                 c.positive("terrain.wavelength_m", *wavelength_m, "length in m");
-                c.check(
-                    "terrain.waves",
-                    *waves as f64,
-                    *waves >= 1,
-                    "at least 1 wave",
-                );
+                c.check_given("terrain.waves", waves, *waves >= 1, "at least 1 wave");
                 c.check("terrain.height_m", *height_m, true, "a height in m");
                 (*lead_in_m, *lead_out_m)
             }
@@ -1034,16 +1198,22 @@ impl Terrain {
                 lead_out_m,
             } => {
                 match (class, gd_n0_m3) {
-                    (Some(name), None) => c.check(
+                    (Some(name), None) => c.check_given(
                         "terrain.class",
-                        0.0,
+                        crate::text::quoted(name),
                         iso8608_class_gd_n0_m3(name).is_some(),
                         "an ISO 8608 class, \"A\" to \"H\"",
                     ),
                     (None, Some(g)) => c.positive("terrain.gd_n0_m3", *g, "PSD in m³"),
-                    _ => c.check(
+                    (Some(name), Some(g)) => c.check_given(
                         "terrain.class",
-                        0.0,
+                        format!("class {} and gd_n0_m3 {g}", crate::text::quoted(name)),
+                        false,
+                        "exactly one of `class` and `gd_n0_m3`",
+                    ),
+                    (None, None) => c.check_given(
+                        "terrain.class",
+                        "neither",
                         false,
                         "exactly one of `class` and `gd_n0_m3`",
                     ),
@@ -1070,7 +1240,7 @@ impl Terrain {
                 lead_in_m,
                 lead_out_m,
             } => {
-                c.positive("terrain.rms_m", *rms_m, "an rms elevation in m");
+                c.positive("terrain.rms_m", *rms_m, "rms elevation in m");
                 spectrum_checks(
                     &mut c,
                     *waviness,
@@ -1095,9 +1265,9 @@ impl Terrain {
                 lead_out_m,
                 ..
             } => {
-                c.check(
+                c.check_given(
                     "terrain.file",
-                    0.0,
+                    crate::text::quoted(file),
                     !file.trim().is_empty(),
                     "the path of a CSV or Arrow profile with columns x_m and z_m",
                 );

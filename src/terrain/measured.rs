@@ -2,8 +2,13 @@
 //! once by the plan and resampled by linear interpolation.
 
 use crate::error::{Error, Result};
+use crate::text::excerpt;
 use std::path::Path;
 use std::sync::Arc;
+
+/// Most bytes of a profile file: 1 GiB holds some 30 million CSV samples, 600 km at 2 cm
+/// spacing, while reading it stays within the memory of an ordinary machine.
+pub const MAX_PROFILE_BYTES: u64 = 1 << 30;
 
 /// The samples of a measured profile: strictly increasing x (m) and z (m). Empty until read.
 #[derive(Clone, Debug, Default)]
@@ -34,18 +39,22 @@ impl Samples {
         z[i - 1] + f * (z[i] - z[i - 1])
     }
 
-    /// Reads a profile: Arrow IPC when the file starts with Arrow's magic bytes, CSV otherwise.
-    /// Errors name the file and the line (CSV) or the row and column (Arrow).
+    /// Reads a profile (a regular file of at most [`MAX_PROFILE_BYTES`]): Arrow IPC when the
+    /// file starts with Arrow's magic bytes, CSV otherwise. Errors name the file and the line
+    /// (CSV) or the row and column (Arrow), and quote the file at most in a short excerpt.
     pub fn read(path: &Path) -> Result<Samples> {
-        let bytes = std::fs::read(path)
-            .map_err(|e| Error::input(path, format!("cannot read the profile: {e}")))?;
+        let bytes = crate::study::read_regular_file(
+            path,
+            "the profile (key `terrain.file`)",
+            MAX_PROFILE_BYTES,
+        )?;
         let (x, z) = if bytes.starts_with(b"ARROW1") {
             read_arrow(path, bytes)?
         } else {
-            let text = String::from_utf8(bytes).map_err(|_| {
+            let text = crate::text::utf8(bytes).map_err(|m| {
                 Error::input(
                     path,
-                    "expected a CSV text file (UTF-8) or an Arrow IPC file",
+                    format!("{m} (a CSV profile is text; an Arrow IPC file starts with ARROW1)"),
                 )
             })?;
             read_csv(path, &text)?
@@ -99,7 +108,8 @@ fn read_csv(path: &Path, text: &str) -> Result<(Vec<f64>, Vec<f64>)> {
     let column = |name: &str| {
         names.iter().position(|&n| n == name).ok_or_else(|| {
             bad(format!(
-                "line {header_line}: expected a header with columns `x_m` and `z_m`, got `{header}`"
+                "line {header_line}: expected a header with columns `x_m` and `z_m`, got `{}`",
+                excerpt(header.as_bytes())
             ))
         })
     };
@@ -121,7 +131,7 @@ fn read_csv(path: &Path, text: &str) -> Result<(Vec<f64>, Vec<f64>)> {
             fields[c].parse::<f64>().map_err(|_| {
                 bad(format!(
                     "line {line}: expected a number in column `{name}`, got `{}`",
-                    fields[c]
+                    excerpt(fields[c].as_bytes())
                 ))
             })
         };

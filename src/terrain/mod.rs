@@ -222,10 +222,41 @@ impl Terrain {
         }
     }
 
+    /// The keys whose sum is the course's length ([`Terrain::length_m`]), for errors.
+    pub fn length_keys(&self) -> &'static str {
+        match self {
+            Terrain::Flat { .. } => "terrain.length_m",
+            Terrain::Sine { .. } | Terrain::Haversine { .. } => {
+                "terrain.lead_in_m + terrain.wavelength_m × terrain.waves + terrain.lead_out_m"
+            }
+            Terrain::Trapezoid { .. } => {
+                "terrain.lead_in_m + 2 terrain.ramp_m + terrain.top_m + terrain.lead_out_m"
+            }
+            Terrain::Step { .. } => "terrain.lead_in_m + terrain.lead_out_m",
+            Terrain::Measured { .. } => {
+                "terrain.lead_in_m + terrain.length_m (by default the file's span past terrain.start_m) + terrain.lead_out_m"
+            }
+            Terrain::HalfSineBump { .. }
+            | Terrain::Pothole { .. }
+            | Terrain::Iso8608 { .. }
+            | Terrain::RmsElevation { .. } => {
+                "terrain.lead_in_m + terrain.length_m + terrain.lead_out_m"
+            }
+        }
+    }
+
+    /// Samples of the course's profile at `spacing_m`: ceil(length/spacing) + 2 (one spacing
+    /// past the end). In f64, so that a degenerate course gives a huge, infinite or NaN count
+    /// for the plan to refuse rather than a wrapped one.
+    pub fn samples(&self, spacing_m: f64) -> f64 {
+        (self.length_m() / spacing_m).ceil() + 2.0
+    }
+
     /// Samples the course at `spacing_m` over its length (plus one spacing so the end is covered).
-    /// Random profiles draw realisation `seed` (see [`realisation_seed`]).
+    /// Random profiles draw realisation `seed` (see [`realisation_seed`]). The plan bounds
+    /// [`Terrain::samples`] first.
     pub fn profile<R: Real>(&self, spacing_m: f64, seed: u64) -> Profile<R> {
-        let n = (self.length_m() / spacing_m).ceil() as usize + 2;
+        let n = self.samples(spacing_m) as usize;
         let z: Vec<f64> = match self {
             Terrain::Iso8608 {
                 lead_in_m, fade_m, ..
