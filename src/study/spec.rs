@@ -375,8 +375,8 @@ pub enum Amplitudes {
 
 /// `[terrain]`: the course (DESIGN §3.5). Amplitude convention: `amplitude_m` of `sine` is the
 /// semi-amplitude (z = A sin 2πx/λ, peak-to-peak 2A); the `height_m` of every other shape is the
-/// crest height above the flat (peak-to-trough). Which fields each kind requires and the defaults
-/// of the others are in [`TERRAIN_KINDS`], which reads the `[terrain]` table.
+/// crest height above the flat (peak-to-trough). Which fields each kind requires, and the
+/// defaults of the others, are in `TERRAIN_KINDS`, which reads the `[terrain]` table.
 #[derive(Clone, Debug, Serialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum Terrain {
@@ -528,7 +528,7 @@ impl Default for Terrain {
 type ReadKind = fn(&mut TerrainFields) -> Result<Terrain, String>;
 
 /// Every `[terrain]` kind: its `kind` name and how its fields are read, with their defaults.
-pub const TERRAIN_KINDS: [(&str, ReadKind); 10] = [
+const TERRAIN_KINDS: [(&str, ReadKind); 10] = [
     ("flat", |f| {
         Ok(Terrain::Flat {
             length_m: f.required("length_m")?,
@@ -626,7 +626,7 @@ pub const TERRAIN_KINDS: [(&str, ReadKind); 10] = [
 ];
 
 /// What a `[terrain]` field of this type holds, for the error that it is missing.
-pub trait FieldType: serde::de::DeserializeOwned {
+trait FieldType: serde::de::DeserializeOwned {
     const EXPECTED: &'static str;
 }
 impl FieldType for f64 {
@@ -641,7 +641,7 @@ impl FieldType for String {
 
 /// The fields of one `[terrain]` table, taken one key at a time so that each error names its
 /// key (`terrain.length_m`), what was expected and what was given.
-pub struct TerrainFields {
+struct TerrainFields {
     kind: &'static str,
     table: toml::Table,
     known: Vec<&'static str>,
