@@ -100,7 +100,7 @@ pub fn check(study_path: &Path, precision: Precision, threads: Option<usize>) ->
         bytes_label(gpu.batches)
     );
     println!(
-        "results    {} ({} B per run)",
+        "output     {} of results ({} B per run)",
         bytes_label(size.runs.saturating_mul(size.row_bytes)),
         size.row_bytes
     );

@@ -357,32 +357,43 @@ fn size_terrains(
     lim: &Limits,
 ) -> std::result::Result<(), String> {
     let max = lim.max_terrain_samples;
+    let refuse = |what: String, n: f64| {
+        over(
+            "key `simulation.terrain_spacing_m` or the course's length",
+            &what,
+            format!("{n:.4e}"),
+            "max_terrain_samples",
+            max,
+        )
+    };
     for (t, case) in terrains.iter().enumerate() {
         let n = case.terrain.samples(spacing_m);
-        let total = size.terrain_samples.checked_add(n as u64);
-        if !(n <= max as f64) || total.is_none_or(|s| s > max) {
-            let what = if n <= max as f64 {
-                format!("the samples of the profiles of terrain cases 0 to {t}")
-            } else {
+        if !at_most(n, max as f64) {
+            return Err(refuse(
                 format!(
                     "the profile of terrain case {t} ({} m: {}) at simulation.terrain_spacing_m = {spacing_m} m; its number of samples",
                     case.terrain.length_m(),
                     case.terrain.length_keys()
-                )
-            };
-            let size = total.filter(|_| n <= max as f64).map_or(n, |s| s as f64);
-            return Err(over(
-                "key `simulation.terrain_spacing_m` or the course's length",
-                &what,
-                format!("{size:.4e}"),
-                "max_terrain_samples",
-                max,
+                ),
+                n,
             ));
         }
-        size.terrain_samples = total.unwrap_or(u64::MAX);
+        let total = size.terrain_samples.saturating_add(n as u64);
+        if total > max {
+            return Err(refuse(
+                format!("the samples of the profiles of terrain cases 0 to {t}"),
+                total as f64,
+            ));
+        }
+        size.terrain_samples = total;
         size.max_profile_samples = size.max_profile_samples.max(n as u64);
     }
     Ok(())
+}
+
+/// x ≤ max, false when x is NaN.
+fn at_most(x: f64, max: f64) -> bool {
+    x <= max
 }
 
 /// Counts the steps of every run into `size` (the plan's order: design, terrain, speed),
@@ -459,7 +470,7 @@ fn check_run(
         )
     };
     let steps = run_steps_f64(model, terrain, speed_kmh);
-    if !(steps <= lim.max_steps_per_run as f64) {
+    if !at_most(steps, lim.max_steps_per_run as f64) {
         return Err(over(
             if sim.duration_s > 0.0 {
                 "keys `simulation.duration_s` and `simulation.dt_s`"
@@ -475,7 +486,7 @@ fn check_run(
             lim.max_steps_per_run,
         ));
     }
-    if !(duration_s - sim.metrics_from_s >= sim.dt_s) {
+    if !at_most(sim.dt_s, duration_s - sim.metrics_from_s) {
         return Err(format!(
             "keys `simulation.metrics_from_s` and `simulation.duration_s`: the metrics window of run {run} is empty: the run lasts {duration_s} s ({how}) and metrics start at simulation.metrics_from_s = {} s, which leaves less than one step of {} s; expected metrics_from_s at most the run's duration less one step",
             sim.metrics_from_s, sim.dt_s
@@ -604,11 +615,6 @@ impl Plan {
                     "key `sweep.\"{key}\"`: also set by a [[variant]]; set it in one place"
                 )));
             }
-            for x in &values {
-                if let Err(m) = resolve(&base, &[(key, x)]) {
-                    return Err(bad(format!("key `sweep.\"{key}\"`: {m}")));
-                }
-            }
             let axis = Axis {
                 name: key.clone(),
                 values,
@@ -704,6 +710,14 @@ impl Plan {
             ..Size::default()
         };
         check_memory(&size, n_axes as u64, &lim).map_err(&bad)?;
+        // Each swept value resolves on its own, once the counts are known to be bounded.
+        for axis in design_axes.iter().chain(&terrain_axes) {
+            for x in axis.values.iter().filter(|_| axis.origin == "sweep") {
+                if let Err(m) = resolve(&base, &[(&axis.name, x)]) {
+                    return Err(bad(format!("key `sweep.\"{}\"`: {m}", axis.name)));
+                }
+            }
+        }
         if let Some(spec) = &study.sample {
             let sampled = sampled_axes(spec, &base, &study, &variant_overrides, &design_axes)
                 .map_err(&bad)?;
