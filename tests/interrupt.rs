@@ -165,7 +165,7 @@ fn sigterm_on_a_single_file_leaves_nothing_that_looks_like_results() {
 fn a_second_ctrl_c_ends_the_run_at_once() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("p.arrow");
-    // One batch holds the whole study, so the first Ctrl-C alone would wait for all of it.
+    // One batch holds the whole study (about 10 s); the stop is seen between its lane groups.
     let args: Vec<String> = [
         "run",
         &study("precharge_robustness.toml"),
@@ -182,13 +182,19 @@ fn a_second_ctrl_c_ends_the_run_at_once() {
     let child = spawn(&args);
     let partial = dir.path().join(".p.arrow.partial");
     wait_for(&partial);
+    let start = Instant::now();
+    // Two Ctrl-C in a row: whichever ends the run (the graceful stop or the second signal's
+    // immediate exit), it ends with 130 at once and leaves nothing at the output's name.
     signal(&child, "INT");
-    std::thread::sleep(Duration::from_millis(200));
     signal(&child, "INT");
     let o = child.wait_with_output().unwrap();
+    let took = start.elapsed();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(130), "{err}");
-    // No graceful stop: the batch never ended, so nothing was reported or renamed.
-    assert!(!err.contains("stopped"), "{err}");
     assert!(!out.exists());
+    assert!(
+        took < Duration::from_secs(3),
+        "ended {took:?} after the signals"
+    );
+    eprintln!("ended {took:?} after two Ctrl-C");
 }

@@ -626,3 +626,33 @@ fn a_full_location_while_writing_a_manifest_leaves_no_temporary() {
         .collect();
     assert!(left.is_empty(), "{left:?}");
 }
+
+/// With `-q` a GPU run prints nothing, not even what the Vulkan loader or the driver say on a
+/// headless machine (no XDG_RUNTIME_DIR).
+#[test]
+fn quiet_gpu_runs_print_nothing() {
+    if let Err(e) = hydrogas::engine::gpu::GpuEngine::new(true) {
+        if std::env::var("HYDROGAS_REQUIRE_GPU").as_deref() == Ok("1") {
+            panic!("HYDROGAS_REQUIRE_GPU=1 but no GPU engine: {e}");
+        }
+        eprintln!("skipping GPU test: {e} (set HYDROGAS_REQUIRE_GPU=1 to make this a failure)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("g.arrow");
+    let o = Command::new(env!("CARGO_BIN_EXE_hydrogas"))
+        .args([
+            "run",
+            &study("paper_csky_sweep.toml"),
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "gpu",
+            "-q",
+        ])
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert_eq!(String::from_utf8_lossy(&o.stderr), "", "nothing on stderr");
+}

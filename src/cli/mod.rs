@@ -7,6 +7,7 @@ mod info;
 mod interrupt;
 mod pareto;
 mod plot;
+mod quiet;
 mod report;
 mod ride_limit;
 mod run;
@@ -464,7 +465,7 @@ pub fn read_results(
 ) -> Result<(arrow::record_batch::RecordBatch, Vec<String>)> {
     let r = hydrogas::output::reader::read_results(paths, keep)?;
     for w in &r.warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", hydrogas::text::terminal_safe(w));
     }
     Ok((r.table, r.warnings))
 }

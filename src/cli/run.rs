@@ -76,7 +76,7 @@ pub fn run(
     };
     let batch = match (batch_runs, &engine) {
         (Some(runs), _) => Batch {
-            runs,
+            runs: capped_batch_runs(runs),
             run_steps: None,
             min_runs: 1,
         },
@@ -185,7 +185,7 @@ pub fn run(
             .collect();
         eprintln!(
             "{}: {} runs ({}) in {:.2} s on {} ({}): {:.3e} run-steps/s, {:.1} runs/s -> {}",
-            plan.study.info.name,
+            hydrogas::text::terminal_safe(&plan.study.info.name),
             plan.runs(),
             counts.join(", "),
             wall_s,
@@ -253,7 +253,8 @@ pub fn choose_engine(backend: Backend, precision: Precision, quiet: bool) -> Res
                     message: "argument `--precision`: the GPU engine computes in f32; expected `f32` with `--backend gpu` (f64 runs on `--backend cpu`)".into(),
                 });
             }
-            let g = GpuEngine::new(true).map_err(|e| Error::Run(format!("--backend gpu: {e}")))?;
+            let g = super::quiet::without_driver_messages(quiet, || GpuEngine::new(true))
+                .map_err(|e| Error::Run(format!("--backend gpu: {e}")))?;
             if !quiet {
                 eprintln!("backend gpu: {}", g.adapter.label());
             }
@@ -266,7 +267,7 @@ pub fn choose_engine(backend: Backend, precision: Precision, quiet: bool) -> Res
                 }
                 return Ok(Engine::Cpu);
             }
-            match GpuEngine::new(false) {
+            match super::quiet::without_driver_messages(quiet, || GpuEngine::new(false)) {
                 Ok(g) => {
                     if !quiet {
                         eprintln!("backend auto: {}", g.adapter.label());
@@ -403,6 +404,20 @@ fn duration_label(s: f64) -> String {
         60..3600 => format!("{} min {:02} s", s / 60, s % 60),
         _ => format!("{} h {:02} min", s / 3600, (s % 3600) / 60),
     }
+}
+
+/// Most runs one engine batch holds, whatever `--batch-runs` asks: a batch's results stay in
+/// memory until written (2^20 runs are about 0.3 GiB), and the bytes do not depend on it.
+const MAX_BATCH_RUNS: u64 = 1 << 20;
+
+/// `--batch-runs`, capped at [`MAX_BATCH_RUNS`] with a warning.
+fn capped_batch_runs(runs: u64) -> u64 {
+    if runs > MAX_BATCH_RUNS {
+        eprintln!(
+            "warning: argument `--batch-runs {runs}`: more than {MAX_BATCH_RUNS} runs per batch would hold their results in memory at once; using {MAX_BATCH_RUNS}"
+        );
+    }
+    runs.min(MAX_BATCH_RUNS)
 }
 
 /// Run-steps a default CPU batch stops at (about 4 s on two cores at 2.6e7 run-steps/s): long
@@ -709,15 +724,7 @@ fn claim_shard(
                     ),
                 ));
             }
-            if let Some(f) = s.stray_results.first() {
-                return Err(Error::input(
-                    f,
-                    format!(
-                        "is a result file inside the dataset directory {} but not one of its parts; expected only the dataset's own parts there: move it out",
-                        dir.display()
-                    ),
-                ));
-            }
+            s.refuse_strays(dir)?;
             for o in &s.others {
                 eprintln!(
                     "warning: {}: not a file of the dataset; left as it is",

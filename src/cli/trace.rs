@@ -93,7 +93,7 @@ pub fn trace(
         )
         .0
     };
-    let keep = |step: u32| step % every == 0;
+    let keep = |step: u32| step.is_multiple_of(every);
     let mut cols;
     if let Some(p) = prepared.design(ix.design_id) {
         cols = Columns::new(

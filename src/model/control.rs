@@ -209,7 +209,7 @@ pub fn control_update<R: Real>(
             state.saturated = saturated(u_raw);
         }
         _ => {
-            if step % c.pid_sample_steps != 0 {
+            if !step.is_multiple_of(c.pid_sample_steps) {
                 return;
             }
             let (force_n, _) = damper_force_n(hsu, travel_rate_mps, &kin, valve_opening);

@@ -435,6 +435,25 @@ pub struct Survey {
 }
 
 impl Survey {
+    /// An error naming the first result file in `dir` that is not one of the dataset's parts
+    /// (analyses would refuse the dataset, and a run must not write beside it).
+    pub fn refuse_strays(&self, dir: &Path) -> Result<()> {
+        let Some(stray) = self.stray_results.first() else {
+            return Ok(());
+        };
+        Err(Error::input(
+            stray,
+            format!(
+                "is a result file inside the dataset directory {} but not one of its parts{}; expected only the dataset's own parts there: move it out",
+                dir.display(),
+                self.manifests.first().map_or(String::new(), |(_, m)| format!(
+                    " (`part-NNNNNN.{}`)",
+                    m.identity.format.extension()
+                ))
+            ),
+        ))
+    }
+
     /// The manifests' common identity and split; `None` without manifests. Manifests that
     /// disagree are an error naming both and the difference.
     pub fn identity(&self, dir: &Path) -> Result<Option<(&Identity, u64)>> {

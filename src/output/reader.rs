@@ -51,19 +51,7 @@ fn sources(paths: &[PathBuf], warnings: &mut Vec<String>) -> Result<Vec<Source>>
             continue;
         }
         let s = survey(p)?;
-        if let Some(stray) = s.stray_results.first() {
-            return Err(Error::input(
-                stray,
-                format!(
-                    "is a result file inside the dataset directory {} but not one of its parts{}; expected only the dataset's own parts there: move it out",
-                    p.display(),
-                    s.manifests.first().map_or(String::new(), |(_, m)| format!(
-                        " (`part-NNNNNN.{}`)",
-                        m.identity.format.extension()
-                    ))
-                ),
-            ));
-        }
+        s.refuse_strays(p)?;
         for o in &s.others {
             warnings.push(format!(
                 "{}: not a file of a dataset; left out",
