@@ -39,7 +39,9 @@ fn write(c: &mut Criterion) {
     g.sample_size(10);
     g.throughput(Throughput::Elements(ROWS));
     for format in [Format::Arrow, Format::Parquet] {
-        let path = dir.path().join(format!("rows.{}", format.extension()));
+        let path = hydrogas::output::target::Target::File(
+            dir.path().join(format!("rows.{}", format.extension())),
+        );
         g.bench_function(format!("{}/{ROWS}rows", format.extension()), |b| {
             b.iter(|| {
                 let mut file = ResultFile::create_as(&path, &schema, format).unwrap();

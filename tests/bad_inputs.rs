@@ -17,276 +17,6 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 use toml::Value;
 
-/// Cases that fail today, each by its name; every other case must pass. Empty it as the
-/// fixes land (the test prints the known failures that now pass). The classes:
-/// - a wrong type, an unknown enumeration name or an unknown key outside `[terrain]` (in
-///   `[study]`, `[simulation]`, `[vehicle]`, `[suspension…]`, `[control…]`, `[in_plane]`):
-///   the TOML error shows the line but not the key's dotted name;
-/// - a non-finite value of a key checked against another (`arm_angle_bump_rad`,
-///   `ambient_pressure_pa`, `piston_offset_m`): the error names the other key;
-/// - `in_plane.station_positions_m` holding `nan` or `inf`: accepted;
-/// - a sweep range `{ from, to, steps }` with a non-finite end: accepted;
-/// - `pareto --reference` with `nan`: accepted, and the front written.
-const KNOWN_FAILING: &[&str] = &[
-    "analysis/pareto/reference-nan",
-    "key/control.actuator/array",
-    "key/control.actuator/boolean",
-    "key/control.actuator/empty-name",
-    "key/control.actuator/number",
-    "key/control.actuator/unknown-name",
-    "key/control.actuator/unknown-name/run",
-    "key/control.c_max_ns_per_m/array",
-    "key/control.c_max_ns_per_m/boolean",
-    "key/control.c_max_ns_per_m/string",
-    "key/control.c_max_ns_per_m/string/run",
-    "key/control.c_min_ns_per_m/array",
-    "key/control.c_min_ns_per_m/boolean",
-    "key/control.c_min_ns_per_m/string",
-    "key/control.cground_ns_per_m/array",
-    "key/control.cground_ns_per_m/boolean",
-    "key/control.cground_ns_per_m/string",
-    "key/control.csky_ns_per_m/array",
-    "key/control.csky_ns_per_m/boolean",
-    "key/control.csky_ns_per_m/string",
-    "key/control.hybrid_alpha/array",
-    "key/control.hybrid_alpha/boolean",
-    "key/control.hybrid_alpha/string",
-    "key/control.law/array",
-    "key/control.law/boolean",
-    "key/control.law/empty-name",
-    "key/control.law/number",
-    "key/control.law/unknown-name",
-    "key/control.pid.force_ref_n/array",
-    "key/control.pid.force_ref_n/boolean",
-    "key/control.pid.force_ref_n/string",
-    "key/control.pid.kd/array",
-    "key/control.pid.kd/boolean",
-    "key/control.pid.kd/string",
-    "key/control.pid.ki/array",
-    "key/control.pid.ki/boolean",
-    "key/control.pid.ki/string",
-    "key/control.pid.kp/array",
-    "key/control.pid.kp/boolean",
-    "key/control.pid.kp/string",
-    "key/control.pid.sample_rate_hz/array",
-    "key/control.pid.sample_rate_hz/boolean",
-    "key/control.pid.sample_rate_hz/boolean/run",
-    "key/control.pid.sample_rate_hz/string",
-    "key/control.pid.u_ff/array",
-    "key/control.pid.u_ff/boolean",
-    "key/control.pid.u_ff/boolean/run",
-    "key/control.pid.u_ff/string",
-    "key/control.pid.valve_time_constant_s/array",
-    "key/control.pid.valve_time_constant_s/array/run",
-    "key/control.pid.valve_time_constant_s/boolean",
-    "key/control.pid.valve_time_constant_s/string",
-    "key/control.pid/unknown-key",
-    "key/control.sh_add_crossover_rad_per_s/array",
-    "key/control.sh_add_crossover_rad_per_s/array/run",
-    "key/control.sh_add_crossover_rad_per_s/boolean",
-    "key/control.sh_add_crossover_rad_per_s/string",
-    "key/control.u_passive/array",
-    "key/control.u_passive/boolean",
-    "key/control.u_passive/string",
-    "key/control/unknown-key",
-    "key/in_plane.driver_position_m/array",
-    "key/in_plane.driver_position_m/boolean",
-    "key/in_plane.driver_position_m/string",
-    "key/in_plane.hull_mass_kg/array",
-    "key/in_plane.hull_mass_kg/boolean",
-    "key/in_plane.hull_mass_kg/string",
-    "key/in_plane.pitch_inertia_kgm2/array",
-    "key/in_plane.pitch_inertia_kgm2/boolean",
-    "key/in_plane.pitch_inertia_kgm2/string",
-    "key/in_plane.station_positions_m/inf",
-    "key/in_plane.station_positions_m/nan",
-    "key/in_plane.station_positions_m/number",
-    "key/in_plane.station_positions_m/string",
-    "key/in_plane.station_positions_m/string/run",
-    "key/in_plane.station_positions_m/strings",
-    "key/in_plane.track_contact_length_m/array",
-    "key/in_plane.track_contact_length_m/boolean",
-    "key/in_plane.track_contact_length_m/boolean/run",
-    "key/in_plane.track_contact_length_m/string",
-    "key/in_plane/unknown-key",
-    "key/simulation.dt_s/array",
-    "key/simulation.dt_s/boolean",
-    "key/simulation.dt_s/string",
-    "key/simulation.dt_s/string/run",
-    "key/simulation.duration_s/array",
-    "key/simulation.duration_s/array/run",
-    "key/simulation.duration_s/boolean",
-    "key/simulation.duration_s/string",
-    "key/simulation.metrics_from_s/array",
-    "key/simulation.metrics_from_s/boolean",
-    "key/simulation.metrics_from_s/string",
-    "key/simulation.metrics_from_s/string/run",
-    "key/simulation.speed_kmh/array",
-    "key/simulation.speed_kmh/boolean",
-    "key/simulation.speed_kmh/string",
-    "key/simulation.terrain_spacing_m/array",
-    "key/simulation.terrain_spacing_m/boolean",
-    "key/simulation.terrain_spacing_m/string",
-    "key/simulation/unknown-key",
-    "key/study/description-number",
-    "key/study/model-number",
-    "key/study/model-unknown",
-    "key/study/name-array",
-    "key/study/name-number",
-    "key/study/seed-fraction",
-    "key/study/seed-negative",
-    "key/study/seed-string",
-    "key/study/unknown-key",
-    "key/suspension.ambient_pressure_pa/array",
-    "key/suspension.ambient_pressure_pa/array/run",
-    "key/suspension.ambient_pressure_pa/boolean",
-    "key/suspension.ambient_pressure_pa/inf",
-    "key/suspension.ambient_pressure_pa/nan",
-    "key/suspension.ambient_pressure_pa/string",
-    "key/suspension.arm_angle_bump_rad/-inf",
-    "key/suspension.arm_angle_bump_rad/array",
-    "key/suspension.arm_angle_bump_rad/boolean",
-    "key/suspension.arm_angle_bump_rad/nan",
-    "key/suspension.arm_angle_bump_rad/string",
-    "key/suspension.arm_angle_rebound_rad/array",
-    "key/suspension.arm_angle_rebound_rad/boolean",
-    "key/suspension.arm_angle_rebound_rad/string",
-    "key/suspension.arm_length_m/array",
-    "key/suspension.arm_length_m/boolean",
-    "key/suspension.arm_length_m/string",
-    "key/suspension.crank_phase_rad/array",
-    "key/suspension.crank_phase_rad/boolean",
-    "key/suspension.crank_phase_rad/string",
-    "key/suspension.crank_radius_m/array",
-    "key/suspension.crank_radius_m/boolean",
-    "key/suspension.crank_radius_m/string",
-    "key/suspension.damper.bleed_area_m2/array",
-    "key/suspension.damper.bleed_area_m2/boolean",
-    "key/suspension.damper.bleed_area_m2/boolean/run",
-    "key/suspension.damper.bleed_area_m2/string",
-    "key/suspension.damper.bump_area_m2/array",
-    "key/suspension.damper.bump_area_m2/boolean",
-    "key/suspension.damper.bump_area_m2/string",
-    "key/suspension.damper.discharge_coefficient/array",
-    "key/suspension.damper.discharge_coefficient/boolean",
-    "key/suspension.damper.discharge_coefficient/boolean/run",
-    "key/suspension.damper.discharge_coefficient/string",
-    "key/suspension.damper.fluid_density_kg_per_m3/array",
-    "key/suspension.damper.fluid_density_kg_per_m3/boolean",
-    "key/suspension.damper.fluid_density_kg_per_m3/string",
-    "key/suspension.damper.fluid_density_kg_per_m3/string/run",
-    "key/suspension.damper.linear_ns_per_m/array",
-    "key/suspension.damper.linear_ns_per_m/boolean",
-    "key/suspension.damper.linear_ns_per_m/string",
-    "key/suspension.damper.model/array",
-    "key/suspension.damper.model/array/run",
-    "key/suspension.damper.model/boolean",
-    "key/suspension.damper.model/empty-name",
-    "key/suspension.damper.model/number",
-    "key/suspension.damper.model/unknown-name",
-    "key/suspension.damper.port_area_m2/array",
-    "key/suspension.damper.port_area_m2/boolean",
-    "key/suspension.damper.port_area_m2/string",
-    "key/suspension.damper.port_area_m2/string/run",
-    "key/suspension.damper.rebound_area_m2/array",
-    "key/suspension.damper.rebound_area_m2/boolean",
-    "key/suspension.damper.rebound_area_m2/string",
-    "key/suspension.damper.relief_area_m2/array",
-    "key/suspension.damper.relief_area_m2/boolean",
-    "key/suspension.damper.relief_area_m2/boolean/run",
-    "key/suspension.damper.relief_area_m2/string",
-    "key/suspension.damper.relief_crack_pa/array",
-    "key/suspension.damper.relief_crack_pa/boolean",
-    "key/suspension.damper.relief_crack_pa/boolean/run",
-    "key/suspension.damper.relief_crack_pa/string",
-    "key/suspension.damper.relief_full_pa/array",
-    "key/suspension.damper.relief_full_pa/boolean",
-    "key/suspension.damper.relief_full_pa/boolean/run",
-    "key/suspension.damper.relief_full_pa/string",
-    "key/suspension.damper.valve_area_max_m2/array",
-    "key/suspension.damper.valve_area_max_m2/boolean",
-    "key/suspension.damper.valve_area_max_m2/string",
-    "key/suspension.damper.valve_area_min_m2/array",
-    "key/suspension.damper.valve_area_min_m2/boolean",
-    "key/suspension.damper.valve_area_min_m2/string",
-    "key/suspension.damper/unknown-key",
-    "key/suspension.friction.seal_force_n/array",
-    "key/suspension.friction.seal_force_n/array/run",
-    "key/suspension.friction.seal_force_n/boolean",
-    "key/suspension.friction.seal_force_n/string",
-    "key/suspension.friction.velocity_scale_mps/array",
-    "key/suspension.friction.velocity_scale_mps/boolean",
-    "key/suspension.friction.velocity_scale_mps/string",
-    "key/suspension.friction/unknown-key",
-    "key/suspension.gas_volume_m3/array",
-    "key/suspension.gas_volume_m3/boolean",
-    "key/suspension.gas_volume_m3/string",
-    "key/suspension.linear_stiffness_n_per_m/array",
-    "key/suspension.linear_stiffness_n_per_m/boolean",
-    "key/suspension.linear_stiffness_n_per_m/string",
-    "key/suspension.piston_area_m2/array",
-    "key/suspension.piston_area_m2/array/run",
-    "key/suspension.piston_area_m2/boolean",
-    "key/suspension.piston_area_m2/string",
-    "key/suspension.piston_offset_m/-inf",
-    "key/suspension.piston_offset_m/array",
-    "key/suspension.piston_offset_m/boolean",
-    "key/suspension.piston_offset_m/inf",
-    "key/suspension.piston_offset_m/nan",
-    "key/suspension.piston_offset_m/string",
-    "key/suspension.piston_offset_m/string/run",
-    "key/suspension.polytropic_index/array",
-    "key/suspension.polytropic_index/boolean",
-    "key/suspension.polytropic_index/string",
-    "key/suspension.precharge_pa/array",
-    "key/suspension.precharge_pa/boolean",
-    "key/suspension.precharge_pa/string",
-    "key/suspension.rod_length_m/array",
-    "key/suspension.rod_length_m/boolean",
-    "key/suspension.rod_length_m/string",
-    "key/suspension.rod_length_m/string/run",
-    "key/suspension.spring/array",
-    "key/suspension.spring/boolean",
-    "key/suspension.spring/empty-name",
-    "key/suspension.spring/empty-name/run",
-    "key/suspension.spring/number",
-    "key/suspension.spring/unknown-name",
-    "key/suspension.stops.bump_cubic_n_per_m3/array",
-    "key/suspension.stops.bump_cubic_n_per_m3/boolean",
-    "key/suspension.stops.bump_cubic_n_per_m3/string",
-    "key/suspension.stops.bump_stiffness_n_per_m/array",
-    "key/suspension.stops.bump_stiffness_n_per_m/boolean",
-    "key/suspension.stops.bump_stiffness_n_per_m/string",
-    "key/suspension.stops.damping_ns_per_m/array",
-    "key/suspension.stops.damping_ns_per_m/boolean",
-    "key/suspension.stops.damping_ns_per_m/string",
-    "key/suspension.stops.damping_ns_per_m/string/run",
-    "key/suspension.stops.rebound_cubic_n_per_m3/array",
-    "key/suspension.stops.rebound_cubic_n_per_m3/boolean",
-    "key/suspension.stops.rebound_cubic_n_per_m3/string",
-    "key/suspension.stops.rebound_stiffness_n_per_m/array",
-    "key/suspension.stops.rebound_stiffness_n_per_m/boolean",
-    "key/suspension.stops.rebound_stiffness_n_per_m/string",
-    "key/suspension.stops/unknown-key",
-    "key/suspension/unknown-key",
-    "key/terrain/unknown-key",
-    "key/vehicle.contact_damping_ns_per_m/array",
-    "key/vehicle.contact_damping_ns_per_m/boolean",
-    "key/vehicle.contact_damping_ns_per_m/string",
-    "key/vehicle.contact_stiffness_n_per_m/array",
-    "key/vehicle.contact_stiffness_n_per_m/boolean",
-    "key/vehicle.contact_stiffness_n_per_m/string",
-    "key/vehicle.sprung_mass_kg/array",
-    "key/vehicle.sprung_mass_kg/boolean",
-    "key/vehicle.sprung_mass_kg/string",
-    "key/vehicle.unsprung_mass_kg/array",
-    "key/vehicle.unsprung_mass_kg/boolean",
-    "key/vehicle.unsprung_mass_kg/string",
-    "key/vehicle/unknown-key",
-    "sweep/range-inf",
-    "sweep/range-nan",
-];
-
 /// A child still running after this long is killed and its case fails.
 const TIMEOUT: Duration = Duration::from_secs(30);
 /// Parallel children.
@@ -758,9 +488,15 @@ fn key_cases(out: &mut Vec<Case>) {
         "in_plane",
         "terrain",
     ] {
+        // A course needs its kind first; the unknown key is then the only problem.
+        let kind = if section == "terrain" {
+            "kind = \"flat\"\nlength_m = 100\n"
+        } else {
+            ""
+        };
         out.push(study_case(
             format!("key/{section}/unknown-key"),
-            format!("{HEADER}[{section}]\nno_such_key = 1\n"),
+            format!("{HEADER}[{section}]\n{kind}no_such_key = 1\n"),
             &[&format!("{section}.no_such_key")],
         ));
     }
@@ -1971,12 +1707,6 @@ fn every_bad_input_exits_2_names_its_file_and_key_and_leaves_nothing_behind() {
     let cases = corpus();
     let names: BTreeSet<&str> = cases.iter().map(|c| c.name.as_str()).collect();
     assert_eq!(names.len(), cases.len(), "case names are unique");
-    for k in KNOWN_FAILING {
-        assert!(
-            names.contains(k),
-            "KNOWN_FAILING names {k}, which is not a case"
-        );
-    }
     results_file();
     let next = AtomicUsize::new(0);
     let outcomes = Mutex::new(Vec::new());
@@ -2005,21 +1735,11 @@ fn every_bad_input_exits_2_names_its_file_and_key_and_leaves_nothing_behind() {
         }
     }
     let failed: Vec<&Outcome> = outcomes.iter().filter(|o| !o.problems.is_empty()).collect();
-    let unexpected: Vec<&&Outcome> = failed
-        .iter()
-        .filter(|o| !KNOWN_FAILING.contains(&o.name.as_str()))
-        .collect();
-    let fixed: Vec<&&str> = KNOWN_FAILING
-        .iter()
-        .filter(|k| !failed.iter().any(|o| o.name == **k))
-        .collect();
     println!(
-        "bad-input corpus: {} cases, {} passed, {} failed ({} known), {} known failures now pass",
+        "bad-input corpus: {} cases, {} passed, {} failed",
         outcomes.len(),
         outcomes.len() - failed.len(),
         failed.len(),
-        failed.len() - unexpected.len(),
-        fixed.len()
     );
     let mut groups = std::collections::BTreeMap::<String, usize>::new();
     for o in &outcomes {
@@ -2030,30 +1750,19 @@ fn every_bad_input_exits_2_names_its_file_and_key_and_leaves_nothing_behind() {
     println!("problems: {by_problem:?}");
     for o in &failed {
         println!(
-            "FAIL {}{}\n  $ {}\n  exit {:?}: {}\n  stderr: {}",
+            "FAIL {}\n  $ {}\n  exit {:?}: {}\n  stderr: {}",
             o.name,
-            if KNOWN_FAILING.contains(&o.name.as_str()) {
-                " (known)"
-            } else {
-                ""
-            },
             o.command,
             o.exit,
             o.problems.join("; "),
             excerpt(&o.stderr).replace('\n', "\n          ")
         );
     }
-    for k in &fixed {
-        println!("now passes, remove from KNOWN_FAILING: {k}");
-    }
     assert!(
-        unexpected.is_empty(),
+        failed.is_empty(),
         "{} bad-input cases failed: {:?}",
-        unexpected.len(),
-        unexpected
-            .iter()
-            .map(|o| o.name.as_str())
-            .collect::<Vec<_>>()
+        failed.len(),
+        failed.iter().map(|o| o.name.as_str()).collect::<Vec<_>>()
     );
 }
 

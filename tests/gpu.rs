@@ -257,7 +257,7 @@ fn whole_batch(
     plan: &Plan,
     engine: &Engine,
     prepared: &Prepared<f32>,
-    stop: &dyn Fn() -> bool,
+    stop: &(dyn Fn() -> bool + Sync),
 ) -> hydrogas::error::Result<Vec<RunResult>> {
     run_batch(
         plan,

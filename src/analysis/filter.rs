@@ -479,7 +479,7 @@ mod tests {
     fn long_chains_are_flat_and_evaluate_on_a_small_stack() {
         // Nearly as many terms as the length limit allows: `a0 < -1 or a1 > 0 or a2 > 1 ...`.
         const N: usize = 1300;
-        let term = |i: usize| (i % 3, i % 7 == 0, (i % 5) as f64 - 1.0);
+        let term = |i: usize| (i % 3, i.is_multiple_of(7), (i % 5) as f64 - 1.0);
         let text = (0..N)
             .map(|i| {
                 let (c, less, v) = term(i);

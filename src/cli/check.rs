@@ -16,7 +16,11 @@ pub fn check(study_path: &Path, precision: Precision, threads: Option<usize>) ->
     let plan = Plan::new(Study::load(study_path)?)?;
     let pool = thread_pool(threads)?;
     let info = &plan.study.info;
-    println!("study      {} ({})", info.name, study_path.display());
+    println!(
+        "study      {} ({})",
+        hydrogas::text::terminal_safe(&info.name),
+        study_path.display()
+    );
     let model = match info.model {
         hydrogas::study::spec::ModelKind::QuarterCar => "quarter-car".to_string(),
         hydrogas::study::spec::ModelKind::InPlane => {

@@ -77,6 +77,11 @@ pub fn pareto(a: Args) -> Result<()> {
         ));
     }
     if let Some(r) = a.reference {
+        if let Some(x) = r.iter().find(|x| !x.is_finite()) {
+            return Err(cli(format!(
+                "argument `--reference`: expected finite values, got {x}"
+            )));
+        }
         if r.len() != objectives.len() {
             return Err(cli(format!(
                 "argument `--reference`: expected {} values, one per objective, got {}",

@@ -119,6 +119,33 @@ fn file_kind(t: std::fs::FileType) -> &'static str {
     }
 }
 
+/// A TOML or type error with the dotted key it concerns (serde's path to the value), then
+/// toml's message with the line and column: `key \`vehicle.sprung_mass_kg\`: TOML parse error
+/// at line 12 …`. The key of an unknown field is the table's path and the field's name.
+fn keyed_toml_error(e: serde_path_to_error::Error<toml::de::Error>) -> String {
+    let mut key = e.path().to_string();
+    let inner = e.into_inner();
+    let message = inner.to_string();
+    if let Some(field) = message
+        .split("unknown field `")
+        .nth(1)
+        .and_then(|rest| rest.split('`').next())
+    {
+        key = if key.ends_with(field) {
+            key
+        } else if key == "." || key.is_empty() {
+            field.to_string()
+        } else {
+            format!("{key}.{field}")
+        };
+    }
+    if key == "." || key.is_empty() || message.contains("key `") {
+        message
+    } else {
+        format!("key `{key}`: {message}")
+    }
+}
+
 impl Study {
     /// Reads and parses a study file (a regular file of at most [`MAX_STUDY_BYTES`]); unknown
     /// keys and wrong types are errors with line and column.
@@ -131,8 +158,8 @@ impl Study {
 
     /// Parses and validates the text of a study; `path` names it in errors.
     pub fn parse(path: &Path, text: String) -> Result<Study> {
-        let file: StudyFile =
-            toml::from_str(&text).map_err(|e| Error::input(path, e.to_string()))?;
+        let file: StudyFile = serde_path_to_error::deserialize(toml::Deserializer::new(&text))
+            .map_err(|e| Error::input(path, keyed_toml_error(e)))?;
         let mut names = std::collections::HashMap::new();
         for (i, v) in file.variant.iter().enumerate() {
             let Some(name) = v.get("name").and_then(|n| n.as_str()) else {

@@ -160,7 +160,8 @@ fn axis_values(
             let num = |k: &str| {
                 t.get(k)
                     .and_then(|x| x.as_float().or(x.as_integer().map(|i| i as f64)))
-                    .ok_or_else(|| format!("key `sweep.\"{key}\".{k}`: expected a number"))
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| format!("key `sweep.\"{key}\".{k}`: expected a finite number"))
             };
             let (from, to) = (num("from")?, num("to")?);
             let steps = t

@@ -830,6 +830,9 @@ impl Checker {
 impl Model {
     /// Checks every parameter against its physical range; the first violation is returned.
     pub fn validate(&self) -> Result<(), RangeError> {
+        if let Ok(tree) = toml::Value::try_from(self) {
+            non_finite("", &tree)?;
+        }
         let mut c = Checker { errors: Vec::new() };
         let s = &self.simulation;
         c.positive("simulation.dt_s", s.dt_s, "time step in s");
@@ -1294,6 +1297,29 @@ impl Terrain {
             Some(e) => Err(e),
             None => Ok(()),
         }
+    }
+}
+
+/// The first non-finite number in a parameter tree, named by its dotted key: checked before
+/// the ranges, so that a NaN is reported where it was given, not at a key compared with it.
+fn non_finite(key: &str, v: &toml::Value) -> Result<(), RangeError> {
+    let bad = |got: f64| RangeError {
+        key: key.to_string(),
+        expected: "a finite number".into(),
+        got: format!("{got}"),
+    };
+    match v {
+        toml::Value::Float(f) if !f.is_finite() => Err(bad(*f)),
+        toml::Value::Array(a) => a.iter().try_for_each(|x| non_finite(key, x)),
+        toml::Value::Table(t) => t.iter().try_for_each(|(k, x)| {
+            let sub = if key.is_empty() {
+                k.clone()
+            } else {
+                format!("{key}.{k}")
+            };
+            non_finite(&sub, x)
+        }),
+        _ => Ok(()),
     }
 }
 
