@@ -54,11 +54,11 @@ enum Command {
         backend: Backend,
         #[arg(long, value_enum, default_value_t = Precision::F32)]
         precision: Precision,
-        /// Worker threads (default: all cores).
+        /// Worker threads (default: all cores; at most four per core).
         #[arg(long)]
         threads: Option<usize>,
         /// Runs per engine batch (default: on the CPU up to 4096 runs and 10^8 run-steps, on a GPU
-        /// up to 262144 runs).
+        /// up to 262144 runs; at most 2^20).
         #[arg(long)]
         batch_runs: Option<u64>,
         /// No summary on stderr.
