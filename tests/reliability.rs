@@ -512,6 +512,16 @@ fn analyses_refuse_mixed_or_duplicated_rows() {
         err.contains("part-000001.arrow: not recorded as finished by any manifest"),
         "{err}"
     );
+    // A plain directory of result files (no manifests) is read whole, duplicates refused.
+    let plain = dir.path().join("plain");
+    std::fs::create_dir(&plain).unwrap();
+    std::fs::copy(d("a.arrow"), plain.join("results.arrow")).unwrap();
+    let o = hydrogas(&["summarize", plain.to_str().unwrap(), "--by", "speed_kmh"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::copy(d("a.arrow"), plain.join("copy.arrow")).unwrap();
+    let (code, err) = fails(&["summarize", plain.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("is also in"), "{err}");
     eprintln!("{refused} mixed analyses refused");
 }
 

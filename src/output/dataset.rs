@@ -9,6 +9,7 @@ use crate::output::file::{read_file, Format};
 use crate::output::target::{write_atomic, Target};
 use crate::study::plan::Plan;
 use crate::study::spec::Terrain;
+use crate::text::quoted;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -16,25 +17,23 @@ use std::path::{Path, PathBuf};
 /// Runs per part unless `--part-runs` says otherwise.
 pub const DEFAULT_PART_RUNS: u64 = 65_536;
 
+/// A digest as lowercase hex.
+fn hex(digest: &[u8]) -> String {
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
 /// SHA-256 of `bytes`, as lowercase hex.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
-    sha2::Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
+    hex(&sha2::Sha256::digest(bytes))
 }
 
-/// SHA-256 of a file's bytes (a part, a measured profile).
+/// SHA-256 of a file's bytes (a part), as lowercase hex.
 pub fn sha256_file(path: &Path) -> std::io::Result<String> {
     use sha2::Digest;
     let mut hasher = sha2::Sha256::new();
     std::io::copy(&mut std::fs::File::open(path)?, &mut hasher)?;
-    Ok(hasher
-        .finalize()
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect())
+    Ok(hex(&hasher.finalize()))
 }
 
 /// The schema metadata key holding a result file's [`Identity`] (JSON).
@@ -76,21 +75,17 @@ impl Identity {
         let study = &plan.study;
         let parameters =
             serde_json::to_string(&study.base).map_err(|e| Error::Run(e.to_string()))?;
-        let mut terrain_inputs = BTreeMap::new();
-        for case in &plan.terrains {
-            if let Terrain::Measured { file, .. } = &case.terrain {
-                if !terrain_inputs.contains_key(file) {
-                    let path = study.path.parent().unwrap_or(Path::new("")).join(file);
-                    let hash = sha256_file(&path).map_err(|e| {
-                        Error::input(
-                            &path,
-                            format!("cannot read the profile (key `terrain.file`): {e}"),
-                        )
-                    })?;
-                    terrain_inputs.insert(file.clone(), hash);
+        // The hashes of the bytes the plan read: what the runs integrate.
+        let terrain_inputs: BTreeMap<String, String> = plan
+            .terrains
+            .iter()
+            .filter_map(|case| match &case.terrain {
+                Terrain::Measured { file, samples, .. } => {
+                    Some((file.clone(), samples.sha256()?.to_string()))
                 }
-            }
-        }
+                _ => None,
+            })
+            .collect();
         Ok(Identity {
             study: study.info.name.clone(),
             study_sha256: sha256_hex(study.text.as_bytes()),
@@ -124,7 +119,7 @@ impl Identity {
                 out.push(format!("{name}: {a} {here}, {b} {there}"));
             }
         };
-        field("study", quote(&self.study), quote(&other.study));
+        field("study", quoted(&self.study), quoted(&other.study));
         field(
             "study text (SHA-256)",
             short(&self.study_sha256),
@@ -144,7 +139,7 @@ impl Identity {
             let show =
                 |m: &BTreeMap<String, String>| m.get(f).map_or("absent".into(), |h| short(h));
             field(
-                &format!("measured profile {} (SHA-256)", quote(f)),
+                &format!("measured profile {} (SHA-256)", quoted(f)),
                 show(&self.terrain_inputs),
                 show(&other.terrain_inputs),
             );
@@ -167,11 +162,6 @@ impl Identity {
         );
         out
     }
-}
-
-/// A name shown quoted, its control characters escaped.
-fn quote(s: &str) -> String {
-    format!("{s:?}")
 }
 
 /// The first 12 hex digits of a digest: enough to tell two apart in a message.

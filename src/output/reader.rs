@@ -51,7 +51,6 @@ fn sources(paths: &[PathBuf], warnings: &mut Vec<String>) -> Result<Vec<Source>>
             continue;
         }
         let s = survey(p)?;
-        s.refuse_strays(p)?;
         for o in &s.others {
             warnings.push(format!(
                 "{}: not a file of a dataset; left out",
@@ -59,20 +58,23 @@ fn sources(paths: &[PathBuf], warnings: &mut Vec<String>) -> Result<Vec<Source>>
             ));
         }
         match s.identity(p)? {
+            // A plain directory of result files: every one of them (a run read twice is caught
+            // below).
             None => {
-                if s.parts.is_empty() {
+                if s.parts.is_empty() && s.stray_results.is_empty() {
                     return Err(Error::input(
                         p,
                         "expected a dataset directory (`hydrogas run -o DIR/`) or result files; found none",
                     ));
                 }
-                out.extend(s.parts.values().map(|f| Source {
+                out.extend(s.parts.values().chain(&s.stray_results).map(|f| Source {
                     path: f.clone(),
                     given: p.clone(),
                     manifest_identity: None,
                 }));
             }
             Some((identity, _)) => {
+                s.refuse_strays(p)?;
                 let recorded: std::collections::BTreeSet<u64> = s
                     .manifests
                     .iter()

@@ -10,11 +10,17 @@ use std::sync::Arc;
 /// spacing, while reading it stays within the memory of an ordinary machine.
 pub const MAX_PROFILE_BYTES: u64 = 1 << 30;
 
-/// The samples of a measured profile: strictly increasing x (m) and z (m). Empty until read.
+/// The samples of a measured profile: strictly increasing x (m) and z (m), with the SHA-256 of
+/// the file's bytes they were read from (the dataset identity records it). Empty until read.
 #[derive(Clone, Debug, Default)]
-pub struct Samples(Option<Arc<(Vec<f64>, Vec<f64>)>>);
+pub struct Samples(Option<Arc<(Vec<f64>, Vec<f64>, String)>>);
 
 impl Samples {
+    /// SHA-256 of the file the samples were read from (`None` until read).
+    pub fn sha256(&self) -> Option<&str> {
+        self.0.as_ref().map(|p| p.2.as_str())
+    }
+
     /// Distance from the first sample to the last, m.
     pub fn span_m(&self) -> f64 {
         match &self.0 {
@@ -48,6 +54,7 @@ impl Samples {
             "the profile (key `terrain.file`)",
             MAX_PROFILE_BYTES,
         )?;
+        let sha256 = crate::output::dataset::sha256_hex(&bytes);
         let (x, z) = if bytes.starts_with(b"ARROW1") {
             read_arrow(path, bytes)?
         } else {
@@ -65,7 +72,7 @@ impl Samples {
                 format!("expected at least two samples, found {}", x.len()),
             ));
         }
-        Ok(Samples(Some(Arc::new((x, z)))))
+        Ok(Samples(Some(Arc::new((x, z, sha256)))))
     }
 }
 
