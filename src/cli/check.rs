@@ -50,11 +50,19 @@ pub fn check(study_path: &Path, precision: Precision, threads: Option<usize>) ->
     for axis in &plan.terrain_axes {
         println!("  {}", factor_line(axis));
     }
-    println!(
-        "speeds     {}  {:?} km/h",
-        plan.speeds_kmh.len(),
-        plan.speeds_kmh
-    );
+    // Every speed when they are few, else their range (a swept axis may hold thousands).
+    let speeds = &plan.speeds_kmh;
+    let listed = if speeds.len() <= 12 {
+        format!("{speeds:?}")
+    } else {
+        let (lo, hi) = speeds
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        format!("{lo} to {hi}")
+    };
+    println!("speeds     {}  {listed} km/h", speeds.len());
     println!("runs       {}", plan.runs());
     let (mut invalid, mut no_eq) = (Vec::new(), Vec::new());
     for (i, d) in plan.designs.iter().enumerate() {

@@ -461,14 +461,17 @@ fn check_run(
 ) -> std::result::Result<u32, String> {
     let sim = &model.simulation;
     let duration_s = run_duration_s(model, terrain, speed_kmh);
-    let how = if sim.duration_s > 0.0 {
-        format!("simulation.duration_s = {duration_s} s")
-    } else {
-        format!(
-            "simulation.duration_s = 0: the time to cross the {} m course ({}) at speed_kmh = {speed_kmh}",
-            terrain.length_m(),
-            terrain.length_keys()
-        )
+    // Called on every run of the plan: the explanation is built only for an error.
+    let how = || {
+        if sim.duration_s > 0.0 {
+            format!("simulation.duration_s = {duration_s} s")
+        } else {
+            format!(
+                "simulation.duration_s = 0: the time to cross the {} m course ({}) at speed_kmh = {speed_kmh}",
+                terrain.length_m(),
+                terrain.length_keys()
+            )
+        }
     };
     let steps = run_steps_f64(model, terrain, speed_kmh);
     if !at_most(steps, lim.max_steps_per_run as f64) {
@@ -479,7 +482,8 @@ fn check_run(
                 "keys `speed_kmh`, `simulation.dt_s` and the course's length"
             },
             &format!(
-                "run {run} lasts {duration_s} s ({how}) in steps of simulation.dt_s = {} s; its number of steps",
+                "run {run} lasts {duration_s} s ({}) in steps of simulation.dt_s = {} s; its number of steps",
+                how(),
                 sim.dt_s
             ),
             format!("{steps:.4e}"),
@@ -489,8 +493,10 @@ fn check_run(
     }
     if !at_most(sim.dt_s, duration_s - sim.metrics_from_s) {
         return Err(format!(
-            "keys `simulation.metrics_from_s` and `simulation.duration_s`: the metrics window of run {run} is empty: the run lasts {duration_s} s ({how}) and metrics start at simulation.metrics_from_s = {} s, which leaves less than one step of {} s; expected metrics_from_s at most the run's duration less one step",
-            sim.metrics_from_s, sim.dt_s
+            "keys `simulation.metrics_from_s` and `simulation.duration_s`: the metrics window of run {run} is empty: the run lasts {duration_s} s ({}) and metrics start at simulation.metrics_from_s = {} s, which leaves less than one step of {} s; expected metrics_from_s at most the run's duration less one step",
+            how(),
+            sim.metrics_from_s,
+            sim.dt_s
         ));
     }
     Ok(steps as u32)
