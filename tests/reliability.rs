@@ -666,3 +666,45 @@ fn quiet_gpu_runs_print_nothing() {
     assert!(o.status.success());
     assert_eq!(String::from_utf8_lossy(&o.stderr), "", "nothing on stderr");
 }
+
+/// A FIFO among a dataset's files, or at a run log a report reads, is never opened: the dataset
+/// is refused (a reader would wait on it, a resume would rename over it) and the report goes on
+/// without the log; the report is not written over the log it reads.
+#[cfg(unix)]
+#[test]
+fn fifos_among_the_inputs_are_never_opened() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).display().to_string();
+    let s = study("paper_csky_sweep.toml");
+    let ds = d("ds");
+    run_cpu(&s, &format!("{ds}/"), &["--part-runs", "100"]);
+    mkfifo(&dir.path().join("ds").join("part-000007.arrow"));
+    for args in [
+        vec!["summarize", ds.as_str()],
+        vec![
+            "run",
+            &s,
+            "-o",
+            &ds,
+            "--part-runs",
+            "100",
+            "--resume",
+            "--backend",
+            "cpu",
+            "-q",
+        ],
+    ] {
+        let (code, err) = fails(&args);
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert!(err.contains("is a special file"), "{err}");
+    }
+    let results = d("r.arrow");
+    run_cpu(&s, &results, &[]);
+    let (code, err) = fails(&["report", &results, "-o", &d("r.arrow.run.json")]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("is an input"), "{err}");
+    std::fs::remove_file(d("r.arrow.run.json")).unwrap();
+    mkfifo(&dir.path().join("r.arrow.run.json"));
+    let o = hydrogas(&["report", &results, "-o", &d("report.html")]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

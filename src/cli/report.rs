@@ -28,7 +28,8 @@ fn distinct(table: &arrow::record_batch::RecordBatch, name: &str) -> usize {
 }
 
 pub fn report(dataset: &Path, output: &Path) -> Result<()> {
-    let target = Outputs::new(&[dataset]).file(output, "argument `-o`")?;
+    let target = Outputs::new(&[dataset.to_path_buf(), run_log_path(dataset)])
+        .file(output, "argument `-o`")?;
     let (table, warnings) = super::read_results(&[dataset.to_path_buf()], |_| true)?;
     let meta = table.schema().metadata().clone();
     let name = meta
@@ -85,9 +86,10 @@ pub fn report(dataset: &Path, output: &Path) -> Result<()> {
         escape(meta.get("hydrogas.adapter").map_or("-", |s| s.as_str())),
         escape(meta.get("hydrogas.precision").map_or("-", |s| s.as_str())),
     );
-    match std::fs::read_to_string(run_log_path(dataset))
+    // The run log, if there is one: a regular file of at most 1 MiB (never a FIFO to wait on).
+    match hydrogas::study::read_regular_file(&run_log_path(dataset), "the run log", 1 << 20)
         .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|t| serde_json::from_slice::<serde_json::Value>(&t).ok())
     {
         Some(log) => {
             let _ = writeln!(

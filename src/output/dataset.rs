@@ -510,6 +510,15 @@ pub fn survey(dir: &Path) -> Result<Survey> {
     let mut s = Survey::default();
     let mut parts = Vec::new();
     for (name, path) in names {
+        // A FIFO or a device among the files would hang a reader or be renamed over.
+        if let Ok(m) = std::fs::metadata(&path) {
+            if !m.is_file() && !m.is_dir() {
+                return Err(Error::input(
+                    &path,
+                    "is a special file (a FIFO, socket or device) inside a dataset directory; expected only regular files there: move it out",
+                ));
+            }
+        }
         let ours = |prefix: &str, suffix: &str| name.starts_with(prefix) && name.ends_with(suffix);
         if ours("_manifest-", ".json") {
             let m = read_manifest(&path)?
