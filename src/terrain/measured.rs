@@ -13,18 +13,26 @@ pub const MAX_PROFILE_BYTES: u64 = 1 << 30;
 /// The samples of a measured profile: strictly increasing x (m) and z (m), with the SHA-256 of
 /// the file's bytes they were read from (the dataset identity records it). Empty until read.
 #[derive(Clone, Debug, Default)]
-pub struct Samples(Option<Arc<(Vec<f64>, Vec<f64>, String)>>);
+pub struct Samples(Option<Arc<Profile>>);
+
+/// What a profile file holds once read.
+#[derive(Debug)]
+struct Profile {
+    x_m: Vec<f64>,
+    z_m: Vec<f64>,
+    sha256: String,
+}
 
 impl Samples {
     /// SHA-256 of the file the samples were read from (`None` until read).
     pub fn sha256(&self) -> Option<&str> {
-        self.0.as_ref().map(|p| p.2.as_str())
+        self.0.as_ref().map(|p| p.sha256.as_str())
     }
 
     /// Distance from the first sample to the last, m.
     pub fn span_m(&self) -> f64 {
         match &self.0 {
-            Some(p) => p.0[p.0.len() - 1] - p.0[0],
+            Some(p) => p.x_m[p.x_m.len() - 1] - p.x_m[0],
             None => 0.0,
         }
     }
@@ -32,7 +40,7 @@ impl Samples {
     /// Elevation `s_m` past the first sample by linear interpolation (held at the ends), m.
     pub fn elevation_m(&self, s_m: f64) -> f64 {
         let Some(p) = &self.0 else { return 0.0 };
-        let (x, z) = (&p.0, &p.1);
+        let (x, z) = (&p.x_m, &p.z_m);
         let xq = x[0] + s_m;
         let i = x.partition_point(|&v| v <= xq);
         if i == 0 {
@@ -72,7 +80,11 @@ impl Samples {
                 format!("expected at least two samples, found {}", x.len()),
             ));
         }
-        Ok(Samples(Some(Arc::new((x, z, sha256)))))
+        Ok(Samples(Some(Arc::new(Profile {
+            x_m: x,
+            z_m: z,
+            sha256,
+        }))))
     }
 }
 
