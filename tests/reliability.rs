@@ -381,38 +381,30 @@ fn a_profile_edited_before_resume_is_refused() {
     let ds = format!("{}/ds/", dir.path().display());
     run_cpu(&s, &ds, &["--part-runs", "2", "--shard", "0/2"]);
     road(0.06);
-    let (code, err) = fails(&[
-        "run",
-        &s,
-        "-o",
-        &ds,
-        "--part-runs",
-        "2",
-        "--shard",
-        "0/2",
-        "--resume",
-        "-q",
-        "--backend",
-        "cpu",
-    ]);
+    let shard = |k: &str, extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            &s,
+            "-o",
+            &ds,
+            "--part-runs",
+            "2",
+            "--shard",
+            k,
+            "-q",
+            "--backend",
+            "cpu",
+        ];
+        args.extend(extra);
+        fails(&args)
+    };
+    let (code, err) = shard("0/2", &["--resume"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains("measured profile \"road.csv\" (SHA-256)"),
         "{err}"
     );
-    let (code, err) = fails(&[
-        "run",
-        &s,
-        "-o",
-        &ds,
-        "--part-runs",
-        "2",
-        "--shard",
-        "1/2",
-        "-q",
-        "--backend",
-        "cpu",
-    ]);
+    let (code, err) = shard("1/2", &[]);
     assert_eq!(code, Some(2), "the other shard is refused too: {err}");
 }
 
