@@ -87,9 +87,30 @@ pub fn utf8(bytes: Vec<u8>) -> Result<String, String> {
     })
 }
 
+/// A number for a message: as Rust writes it for ordinary magnitudes, in scientific notation
+/// for very large or small ones (`1e300`, not three hundred digits).
+pub fn number(x: f64) -> String {
+    let a = x.abs();
+    if x != 0.0 && x.is_finite() && !(1e-4..1e15).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_read_as_written_and_extremes_in_scientific_notation() {
+        assert_eq!(number(4100.0), "4100");
+        assert_eq!(number(0.0005), "0.0005");
+        assert_eq!(number(-1e300), "-1e300");
+        assert_eq!(number(2.5e-9), "2.5e-9");
+        assert_eq!(number(0.0), "0");
+        assert_eq!(number(f64::NAN), "NaN");
+    }
 
     #[test]
     fn controls_and_bidi_overrides_are_escaped_unicode_and_newlines_kept() {

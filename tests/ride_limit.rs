@@ -36,6 +36,16 @@ fn crossings_interpolate_between_the_bracketing_speeds() {
     assert_eq!(st, RideLimitStatus::Found);
     assert!((s.unwrap() - 10.0 * 6f64.sqrt()).abs() < 0.01);
     assert_eq!(runs, 10);
+    // A tolerance below f64's resolution ends once the bracket holds no speed between its
+    // ends (it bisected forever before), at the crossing to the last bit.
+    for tolerance_kmh in [0.0, 1e-300] {
+        let (s, runs, st) = bisect((20.0, 4.0), (30.0, 9.0), 6.0, tolerance_kmh, |v| {
+            Some((v / 10.0f64).powi(2))
+        });
+        assert_eq!(st, RideLimitStatus::Found);
+        assert!((s.unwrap() - 10.0 * 6f64.sqrt()).abs() < 1e-12);
+        assert!(runs <= 64, "{runs} halvings");
+    }
 }
 
 fn plan(speeds: &str) -> Plan {

@@ -101,7 +101,9 @@ pub fn interpolate(
 }
 
 /// Bisection of [lo, hi] (power(lo) < limit ≤ power(hi)) until it is narrower than
-/// `tolerance_kmh`, then linear interpolation inside it: (speed, runs, status).
+/// `tolerance_kmh` or holds no speed between its ends (a tolerance below f64's resolution ends
+/// after some 50 halvings instead of never), then linear interpolation inside it: (speed, runs,
+/// status).
 pub fn bisect(
     lo: (f64, f64),
     hi: (f64, f64),
@@ -113,6 +115,9 @@ pub fn bisect(
     let mut runs = 0;
     while hi.0 - lo.0 > tolerance_kmh {
         let mid = 0.5 * (lo.0 + hi.0);
+        if mid <= lo.0 || mid >= hi.0 {
+            break;
+        }
         runs += 1;
         match power_at(mid) {
             None => return (None, runs, RideLimitStatus::Failed),

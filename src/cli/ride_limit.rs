@@ -90,7 +90,10 @@ pub fn ride_limit(
         limits.len(),
         match method {
             Method::Interpolate => "interpolated on the speed axis".to_string(),
-            Method::Bisect => format!("bisected to {tolerance_kmh} km/h"),
+            Method::Bisect => format!(
+                "bisected to {} km/h",
+                hydrogas::text::number(tolerance_kmh)
+            ),
         },
         precision.as_str(),
         output.display()

@@ -8,6 +8,7 @@ use super::Study;
 use crate::error::{Error, Result};
 use crate::model::characteristics::{linearise, Linearised};
 use crate::terrain::measured::Samples;
+use crate::text::number;
 use toml::Value;
 
 /// One varied quantity and its values, named by its dotted path (the output column's name).
@@ -464,12 +465,13 @@ fn check_run(
     // Called on every run of the plan: the explanation is built only for an error.
     let how = || {
         if sim.duration_s > 0.0 {
-            format!("simulation.duration_s = {duration_s} s")
+            format!("simulation.duration_s = {} s", number(duration_s))
         } else {
             format!(
-                "simulation.duration_s = 0: the time to cross the {} m course ({}) at speed_kmh = {speed_kmh}",
-                terrain.length_m(),
-                terrain.length_keys()
+                "simulation.duration_s = 0: the time to cross the {} m course ({}) at speed_kmh = {}",
+                number(terrain.length_m()),
+                terrain.length_keys(),
+                number(speed_kmh)
             )
         }
     };
@@ -482,9 +484,10 @@ fn check_run(
                 "keys `speed_kmh`, `simulation.dt_s` and the course's length"
             },
             &format!(
-                "run {run} lasts {duration_s} s ({}) in steps of simulation.dt_s = {} s; its number of steps",
+                "run {run} lasts {} s ({}) in steps of simulation.dt_s = {} s; its number of steps",
+                number(duration_s),
                 how(),
-                sim.dt_s
+                number(sim.dt_s)
             ),
             format!("{steps:.4e}"),
             "max_steps_per_run",
@@ -493,10 +496,11 @@ fn check_run(
     }
     if !at_most(sim.dt_s, duration_s - sim.metrics_from_s) {
         return Err(format!(
-            "keys `simulation.metrics_from_s` and `simulation.duration_s`: the metrics window of run {run} is empty: the run lasts {duration_s} s ({}) and metrics start at simulation.metrics_from_s = {} s, which leaves less than one step of {} s; expected metrics_from_s at most the run's duration less one step",
+            "keys `simulation.metrics_from_s` and `simulation.duration_s`: the metrics window of run {run} is empty: the run lasts {} s ({}) and metrics start at simulation.metrics_from_s = {} s, which leaves less than one step of {} s; expected metrics_from_s at most the run's duration less one step",
+            number(duration_s),
             how(),
-            sim.metrics_from_s,
-            sim.dt_s
+            number(sim.metrics_from_s),
+            number(sim.dt_s)
         ));
     }
     Ok(steps as u32)

@@ -804,7 +804,7 @@ struct Checker {
 impl Checker {
     /// Checks a number: `ok` and finite.
     fn check(&mut self, key: &str, v: f64, ok: bool, expected: &str) {
-        self.check_given(key, v, ok && v.is_finite(), expected);
+        self.check_given(key, crate::text::number(v), ok && v.is_finite(), expected);
     }
     /// Checks any setting; `got` shows what was given (strings quoted with [`crate::text::quoted`]).
     fn check_given(&mut self, key: &str, got: impl std::fmt::Display, ok: bool, expected: &str) {
@@ -1114,7 +1114,7 @@ impl Model {
                         return Err(RangeError {
                             key: "terrain.n_max_cycles_per_m".into(),
                             expected: format!("at most the profile's Nyquist frequency 1/(2 simulation.terrain_spacing_m) = {nyquist} cycles/m"),
-                            got: format!("{n_max_cycles_per_m}"),
+                            got: crate::text::number(n_max_cycles_per_m),
                         });
                     }
                 }
@@ -1306,7 +1306,7 @@ fn non_finite(key: &str, v: &toml::Value) -> Result<(), RangeError> {
     let bad = |got: f64| RangeError {
         key: key.to_string(),
         expected: "a finite number".into(),
-        got: format!("{got}"),
+        got: crate::text::number(got),
     };
     match v {
         toml::Value::Float(f) if !f.is_finite() => Err(bad(*f)),
