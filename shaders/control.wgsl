@@ -30,58 +30,73 @@ struct ControlParams {
     force_ref_n: f32,
 }
 
+// Twins of REST_VELOCITY_MPS and REST_ACCEL_MPS2: the laws' dead-band (see control.rs).
+const REST_VELOCITY_MPS: f32 = 1e-4;
+const REST_ACCEL_MPS2: f32 = 1e-3;
+
+fn same_sign_beyond_rest(x: f32, x_rest: f32, v_rel: f32) -> bool {
+    return x * v_rel > 0.0 && abs(x) > x_rest;
+}
+
 fn skyhook_coefficient(c: ControlParams, v_s: f32, v_rel: f32) -> f32 {
-    if (v_s * v_rel > 0.0) {
+    if (same_sign_beyond_rest(v_s, REST_VELOCITY_MPS, v_rel)) {
         return c.csky_ns_per_m * v_s / v_rel;
     }
     return 0.0;
 }
 
 fn groundhook_coefficient(c: ControlParams, v_u: f32, v_rel: f32) -> f32 {
-    if (v_u * v_rel < 0.0) {
+    if (same_sign_beyond_rest(-v_u, REST_VELOCITY_MPS, v_rel)) {
         return -c.cground_ns_per_m * v_u / v_rel;
+    }
+    return 0.0;
+}
+
+fn off_damping_ns_per_m(c: ControlParams, v_rel: f32) -> f32 {
+    if (abs(v_rel) > REST_VELOCITY_MPS) {
+        return c.c_min_ns_per_m;
     }
     return 0.0;
 }
 
 fn desired_damping_ns_per_m(c: ControlParams, v_s: f32, v_u: f32, a_s: f32) -> f32 {
     let v_rel = v_s - v_u;
+    let c_off = off_damping_ns_per_m(c, v_rel);
     switch (c.law) {
         case LAW_PASSIVE: {
             return 0.0;
         }
         case LAW_SKYHOOK_ON_OFF: {
-            if (v_s * v_rel > 0.0) {
+            if (same_sign_beyond_rest(v_s, REST_VELOCITY_MPS, v_rel)) {
                 return skyhook_coefficient(c, v_s, v_rel);
             }
-            return c.c_min_ns_per_m;
+            return c_off;
         }
         case LAW_SKYHOOK_CONTINUOUS: {
-            return clamp(skyhook_coefficient(c, v_s, v_rel), c.c_min_ns_per_m, c.c_max_ns_per_m);
+            return clamp(skyhook_coefficient(c, v_s, v_rel), c_off, c.c_max_ns_per_m);
         }
         case LAW_GROUNDHOOK: {
-            return clamp(groundhook_coefficient(c, v_u, v_rel), c.c_min_ns_per_m, c.c_max_ns_per_m);
+            return clamp(groundhook_coefficient(c, v_u, v_rel), c_off, c.c_max_ns_per_m);
         }
         case LAW_HYBRID: {
             return clamp(c.hybrid_alpha * skyhook_coefficient(c, v_s, v_rel)
-                + (1.0 - c.hybrid_alpha) * groundhook_coefficient(c, v_u, v_rel), c.c_min_ns_per_m, c.c_max_ns_per_m);
+                + (1.0 - c.hybrid_alpha) * groundhook_coefficient(c, v_u, v_rel), c_off, c.c_max_ns_per_m);
         }
         case LAW_ADD: {
-            if (a_s * v_rel > 0.0) {
+            if (same_sign_beyond_rest(a_s, REST_ACCEL_MPS2, v_rel)) {
                 return c.c_max_ns_per_m;
             }
-            return c.c_min_ns_per_m;
+            return c_off;
         }
         default: {
             let alpha = c.sh_add_crossover_rad_per_s;
-            var switch_value = a_s * v_rel;
-            if (a_s * a_s <= alpha * alpha * v_s * v_s) {
-                switch_value = v_s * v_rel;
-            }
-            if (switch_value > 0.0) {
+            let low_frequency = a_s * a_s <= alpha * alpha * v_s * v_s;
+            let on = (low_frequency && same_sign_beyond_rest(v_s, REST_VELOCITY_MPS, v_rel))
+                || (!low_frequency && same_sign_beyond_rest(a_s, REST_ACCEL_MPS2, v_rel));
+            if (on) {
                 return c.c_max_ns_per_m;
             }
-            return c.c_min_ns_per_m;
+            return c_off;
         }
     }
 }
@@ -90,7 +105,15 @@ struct ControllerState {
     u_cmd: f32,
     integral_s: f32,
     error_prev: f32,
-    saturated: u32,
+    clipped: u32,
+    open: u32,
+}
+
+fn record_valve_limits(state: ptr<function, ControllerState>, force_des_n: f32, u_raw: f32) {
+    let open = force_des_n <= 0.0 && u_raw >= 1.0;
+    let at_limit = u_raw <= 0.0 || u_raw >= 1.0;
+    (*state).open = u32(open);
+    (*state).clipped = u32(at_limit && !open);
 }
 
 fn control_update(
@@ -106,7 +129,8 @@ fn control_update(
 ) {
     if (c.law == LAW_PASSIVE) {
         (*state).u_cmd = c.u_passive;
-        (*state).saturated = u32(c.u_passive <= 0.0 || c.u_passive >= 1.0);
+        (*state).clipped = 0u;
+        (*state).open = u32(c.u_passive >= 1.0);
         return;
     }
     let v_rel = v_s - v_u;
@@ -117,13 +141,14 @@ fn control_update(
         let flow_m3ps = hsu.piston_area_m2 * kin.motion_ratio * travel_rate_mps;
         let v = valve_opening_for_force(hsu, flow_m3ps, kin.motion_ratio, force_des_n);
         (*state).u_cmd = v.u;
-        (*state).saturated = u32(v.u_raw <= 0.0 || v.u_raw >= 1.0);
+        record_valve_limits(state, force_des_n, v.u_raw);
         return;
     }
     if (step % c.pid_sample_steps != 0u) {
         return;
     }
     let force_n = damper_force_n(hsu, travel_rate_mps, kin, valve_opening).force_n;
+    // e = (|F_d| − |F_des|)/F_ref on force magnitudes (force_des_n = c |v_rel| ≥ 0).
     let error = (abs(force_n) - force_des_n) / c.force_ref_n;
     var derivative = 0.0;
     if (step != 0u) {
@@ -137,5 +162,5 @@ fn control_update(
     }
     (*state).error_prev = error;
     (*state).u_cmd = clamp(u_raw, 0.0, 1.0);
-    (*state).saturated = u32(u_raw <= 0.0 || u_raw >= 1.0);
+    record_valve_limits(state, force_des_n, u_raw);
 }

@@ -237,7 +237,7 @@ fn in_plane_advance(p: InPlaneParams, road: Road, dt_s: f32, run: ptr<function, 
             (*run).seat = seat;
             for (var i = 0u; i < p.stations; i = i + 1u) {
                 var acc = (*run).station[i];
-                accumulator_sample(&acc, outputs_sample(out.station[i], travel0[i], (*run).ctrl[i].saturated != 0u),
+                accumulator_sample(&acc, outputs_sample(out.station[i], travel0[i], (*run).ctrl[i]),
                     contact0[i]);
                 (*run).station[i] = acc;
             }

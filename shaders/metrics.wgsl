@@ -8,7 +8,8 @@ struct Sample {
     damper_power_w: f32,
     damper_dp_pa: f32,
     gas_pressure_pa: f32,
-    valve_saturated: bool,
+    valve_clipped: bool,
+    valve_open: bool,
 }
 
 struct Accumulator {
@@ -26,7 +27,8 @@ struct Accumulator {
     power: KahanSum,
     dp_max: f32,
     pressure_max: f32,
-    saturated_samples: u32,
+    clipped_samples: u32,
+    open_samples: u32,
 }
 
 fn accumulator_sample(a: ptr<function, Accumulator>, s: Sample, static_contact_force_n: f32) {
@@ -51,7 +53,10 @@ fn accumulator_sample(a: ptr<function, Accumulator>, s: Sample, static_contact_f
     (*a).power = kahan_add((*a).power, s.damper_power_w);
     (*a).dp_max = max((*a).dp_max, s.damper_dp_pa);
     (*a).pressure_max = max((*a).pressure_max, s.gas_pressure_pa);
-    if (s.valve_saturated) {
-        (*a).saturated_samples = (*a).saturated_samples + 1u;
+    if (s.valve_clipped) {
+        (*a).clipped_samples = (*a).clipped_samples + 1u;
+    }
+    if (s.valve_open) {
+        (*a).open_samples = (*a).open_samples + 1u;
     }
 }

@@ -51,9 +51,10 @@ fn contact_force_n(p: QuarterCarParams, road_z_m: f32, road_rate_mps: f32, wheel
 }
 
 // Twin of `QuarterCarOutputs::sample`.
-fn outputs_sample(out: QuarterCarOutputs, static_travel_m: f32, valve_saturated: bool) -> Sample {
+fn outputs_sample(out: QuarterCarOutputs, static_travel_m: f32, ctrl: ControllerState) -> Sample {
     return Sample(out.hull_accel_mps2, out.travel_m - static_travel_m, out.stop_contact, out.contact_force_n,
-        out.damper_n * out.travel_rate_mps, out.damper_dp_pa, out.gas_pressure_pa, valve_saturated);
+        out.damper_n * out.travel_rate_mps, out.damper_dp_pa, out.gas_pressure_pa, ctrl.clipped != 0u,
+        ctrl.open != 0u);
 }
 
 struct Derivative {
@@ -163,7 +164,7 @@ fn quarter_car_advance(p: QuarterCarParams, road: Road, dt_s: f32, run: ptr<func
         let out = s.out;
         if (step >= metrics_from_step) {
             var acc = (*run).acc;
-            accumulator_sample(&acc, outputs_sample(out, p.static_travel_m, (*run).ctrl.saturated != 0u),
+            accumulator_sample(&acc, outputs_sample(out, p.static_travel_m, (*run).ctrl),
                 static_contact_n);
             (*run).acc = acc;
         }

@@ -13,10 +13,11 @@ fn tmp(dir: &tempfile::TempDir, name: &str) -> PathBuf {
 
 /// Metrics that count samples: where they are small, a threshold crossing moving across a sample
 /// boundary changes them by one sample at entry and one at exit, more than 1e-3 of the value.
-const SAMPLE_COUNT_METRICS: [&str; 3] = [
+const SAMPLE_COUNT_METRICS: [&str; 4] = [
     "stop_time_fraction",
     "airborne_fraction",
-    "valve_saturated_fraction",
+    "valve_clipped_fraction",
+    "valve_open_fraction",
 ];
 
 #[test]

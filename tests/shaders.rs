@@ -72,6 +72,21 @@ fn shared_constants_have_the_rust_values() {
     ] {
         assert_eq!(value(name), v, "{name}");
     }
+    // The laws' dead-band, as the f32 the CPU engine rounds it to.
+    for (name, v) in [
+        ("REST_VELOCITY_MPS", REST_VELOCITY_MPS),
+        ("REST_ACCEL_MPS2", REST_ACCEL_MPS2),
+    ] {
+        let (_, c) = m
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("{name}"));
+        match m.global_expressions[c.init] {
+            naga::Expression::Literal(naga::Literal::F32(x)) => assert_eq!(x, v as f32, "{name}"),
+            ref e => panic!("{name} = {e:?}"),
+        }
+    }
 }
 
 #[test]

@@ -19,7 +19,10 @@ pub struct Sample<R: Real> {
     pub damper_power_w: R,
     pub damper_dp_pa: R,
     pub gas_pressure_pa: R,
-    pub valve_saturated: R::Mask,
+    /// The valve command could not deliver the force the law asked for (clipped at 0 or 1).
+    pub valve_clipped: R::Mask,
+    /// The valve fully open on purpose: the law asked for no force (its minimum damping).
+    pub valve_open: R::Mask,
 }
 
 /// Running sums, extrema and counters of one run (the shaders' `Accumulator`).
@@ -40,7 +43,8 @@ pub struct Accumulator<R: Real> {
     power: KahanSum<R>,
     dp_max: R,
     pressure_max: R,
-    saturated_samples: R::Count,
+    clipped_samples: R::Count,
+    open_samples: R::Count,
 }
 
 impl<R: Real> Accumulator<R> {
@@ -85,7 +89,8 @@ impl<R: Real> Accumulator<R> {
             self.pressure_max.max(s.gas_pressure_pa),
             self.pressure_max,
         );
-        self.saturated_samples = self.saturated_samples.increment(m & s.valve_saturated);
+        self.clipped_samples = self.clipped_samples.increment(m & s.valve_clipped);
+        self.open_samples = self.open_samples.increment(m & s.valve_open);
     }
 
     /// Closes lane `lane` of the run: `static_travel_m` and `travel_max_m` give the room in bump
@@ -118,7 +123,8 @@ impl<R: Real> Accumulator<R> {
             damper_power_mean_w: self.power.value().lane(lane) / n,
             damper_dp_max_pa: self.dp_max.lane(lane),
             gas_pressure_max_pa: self.pressure_max.lane(lane),
-            valve_saturated_fraction: frac(self.saturated_samples),
+            valve_clipped_fraction: frac(self.clipped_samples),
+            valve_open_fraction: frac(self.open_samples),
             samples: self.samples.lane(lane),
             comfort: Default::default(),
         }
@@ -151,8 +157,12 @@ pub struct Metrics {
     pub damper_power_mean_w: f64,
     pub damper_dp_max_pa: f64,
     pub gas_pressure_max_pa: f64,
-    /// Share of samples with the valve command clipped at 0 or 1.
-    pub valve_saturated_fraction: f64,
+    /// Share of samples in which the valve command could not deliver the force the law asked
+    /// for: the opening it needed lay at or beyond 0 or 1 (a limit of the unit's orifice range).
+    pub valve_clipped_fraction: f64,
+    /// Share of samples with the valve fully open on purpose: the law asked for no force (its
+    /// minimum-damping state, and every law at rest), or a passive valve set at u_passive = 1.
+    pub valve_open_fraction: f64,
     /// Number of steps sampled.
     pub samples: u32,
     /// Ride comfort at the seat (quarter-car: the sprung mass); zero for an in-plane station.
@@ -160,7 +170,7 @@ pub struct Metrics {
 }
 
 /// Metric columns written as Float64, in output order, with their values.
-pub const FLOAT_METRICS: [&str; 14] = [
+pub const FLOAT_METRICS: [&str; 15] = [
     "accel_rms_mps2",
     "accel_peak_mps2",
     "sws_bump_max_m",
@@ -174,12 +184,13 @@ pub const FLOAT_METRICS: [&str; 14] = [
     "damper_power_mean_w",
     "damper_dp_max_pa",
     "gas_pressure_max_pa",
-    "valve_saturated_fraction",
+    "valve_clipped_fraction",
+    "valve_open_fraction",
 ];
 
 impl Metrics {
     /// The Float64 metrics in the order of [`FLOAT_METRICS`].
-    pub fn floats(&self) -> [f64; 14] {
+    pub fn floats(&self) -> [f64; 15] {
         [
             self.accel_rms_mps2,
             self.accel_peak_mps2,
@@ -194,7 +205,8 @@ impl Metrics {
             self.damper_power_mean_w,
             self.damper_dp_max_pa,
             self.gas_pressure_max_pa,
-            self.valve_saturated_fraction,
+            self.valve_clipped_fraction,
+            self.valve_open_fraction,
         ]
     }
 }

@@ -596,7 +596,7 @@ pub fn in_plane_advance<R: Scalar>(
             for i in 0..n {
                 let s = &out.station[i];
                 run.station[i].sample(
-                    &s.sample(p.static_travel_m[i], run.ctrl[i].saturated != 0),
+                    &s.sample(p.static_travel_m[i], &run.ctrl[i]),
                     p.static_contact_force_n[i],
                     true,
                 );
@@ -816,7 +816,8 @@ impl InPlaneMetrics {
             damper_power_mean_w: max(&|m| m.damper_power_mean_w),
             damper_dp_max_pa: max(&|m| m.damper_dp_max_pa),
             gas_pressure_max_pa: max(&|m| m.gas_pressure_max_pa),
-            valve_saturated_fraction: max(&|m| m.valve_saturated_fraction),
+            valve_clipped_fraction: max(&|m| m.valve_clipped_fraction),
+            valve_open_fraction: max(&|m| m.valve_open_fraction),
             samples: self.stations.first().map_or(0, |m| m.samples),
             comfort: self.comfort,
         }

@@ -184,9 +184,10 @@ pub fn contact_force_n<R: Real>(
 }
 
 impl<R: Real> QuarterCarOutputs<R> {
-    /// What the metrics take from these outputs: travel from static, damper power F_d δ̇.
+    /// What the metrics take from these outputs: travel from static, damper power F_d δ̇, and
+    /// from the controller `ctrl` whether the valve command was clipped or open on purpose.
     #[inline(always)]
-    pub fn sample(&self, static_travel_m: R, valve_saturated: R::Mask) -> Sample<R> {
+    pub fn sample(&self, static_travel_m: R, ctrl: &ControllerState<R>) -> Sample<R> {
         Sample {
             accel_mps2: self.hull_accel_mps2,
             travel_from_static_m: self.travel_m - static_travel_m,
@@ -195,7 +196,8 @@ impl<R: Real> QuarterCarOutputs<R> {
             damper_power_w: self.damper_n * self.travel_rate_mps,
             damper_dp_pa: self.damper_dp_pa,
             gas_pressure_pa: self.gas_pressure_pa,
-            valve_saturated,
+            valve_clipped: ctrl.clipped.nonzero(),
+            valve_open: ctrl.open.nonzero(),
         }
     }
 }
@@ -493,7 +495,7 @@ pub fn quarter_car_advance<R: Real>(
         observe(step, &x_step, &out, run.ctrl.u_cmd);
         let sampled = active & !metrics_from_step.above(step);
         run.acc.sample(
-            &out.sample(p.static_travel_m, run.ctrl.saturated.nonzero()),
+            &out.sample(p.static_travel_m, &run.ctrl),
             static_contact_n,
             sampled,
         );
