@@ -69,8 +69,15 @@ fn one_pole_tick(f: OnePole, s: f32, x: f32) -> vec2<f32> {
     return vec2<f32>(f.m_high * (x - low) + f.m_low * low, low + v);
 }
 
+struct ComfortStep {
+    state: ComfortState,
+    // The Wk-weighted acceleration a_w of this step, m/s².
+    aw: f32,
+}
+
 // Feeds one step's seat acceleration (the run is active); sums and peaks take it when sampled.
-fn comfort_sample(f: ComfortFilters, c0: ComfortState, accel_mps2: f32, sampled: bool) -> ComfortState {
+// Returns the new state and a_w (the Rust twin updates in place and returns a_w).
+fn comfort_sample(f: ComfortFilters, c0: ComfortState, accel_mps2: f32, sampled: bool) -> ComfortStep {
     var c = c0;
     var aw = accel_mps2;
     for (var i = 0u; i < 4u; i = i + 1u) {
@@ -99,5 +106,5 @@ fn comfort_sample(f: ComfortFilters, c0: ComfortState, accel_mps2: f32, sampled:
         c.power = kahan_add(c.power, ap.x * ap.x);
         c.shock_peak = max(c.shock_peak, abs(shock));
     }
-    return c;
+    return ComfortStep(c, aw);
 }

@@ -205,7 +205,8 @@ struct InPlaneRunState {
     comfort: ComfortState,
 }
 
-fn in_plane_advance(p: InPlaneParams, road: Road, dt_s: f32, run: ptr<function, InPlaneRunState>, step_end: u32, metrics_from_step: u32) {
+// With SEAT_BANDS, `bands` holds the run's band states and `design` indexes its band filters.
+fn in_plane_advance(p: InPlaneParams, road: Road, dt_s: f32, run: ptr<function, InPlaneRunState>, step_end: u32, metrics_from_step: u32, design: u32, bands: ptr<function, BandState>) {
     var pos = p.station_position_m;
     var travel0 = p.static_travel_m;
     var contact0 = p.static_contact_force_n;
@@ -230,7 +231,11 @@ fn in_plane_advance(p: InPlaneParams, road: Road, dt_s: f32, run: ptr<function, 
         }
         let s = in_plane_rk4_step(p, x_step, road, step, dt_s, cmd);
         var out = s.out;
-        (*run).comfort = comfort_sample(p.comfort, (*run).comfort, out.seat_accel_mps2, step >= metrics_from_step);
+        let c = comfort_sample(p.comfort, (*run).comfort, out.seat_accel_mps2, step >= metrics_from_step);
+        (*run).comfort = c.state;
+        if (SEAT_BANDS) {
+            bands_sample(design, bands, out.seat_accel_mps2, c.aw, step >= metrics_from_step);
+        }
         if (step >= metrics_from_step) {
             var seat = (*run).seat;
             seat_sample(&seat, out.seat_accel_mps2, x_step.pitch_rate_radps, out.pitch_accel_radps2);

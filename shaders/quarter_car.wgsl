@@ -146,7 +146,8 @@ fn is_finite(v: f32) -> bool {
     return abs(v) <= 3.4028234663852886e38;
 }
 
-fn quarter_car_advance(p: QuarterCarParams, road: Road, dt_s: f32, run: ptr<function, RunState>, step_end: u32, metrics_from_step: u32) {
+// With SEAT_BANDS, `bands` holds the run's band states and `design` indexes its band filters.
+fn quarter_car_advance(p: QuarterCarParams, road: Road, dt_s: f32, run: ptr<function, RunState>, step_end: u32, metrics_from_step: u32, design: u32, bands: ptr<function, BandState>) {
     let static_contact_n = static_contact_force_n(p);
     var road_start = road_at_step(road, (*run).step, dt_s);
     while ((*run).step < step_end && (*run).diverged == 0u) {
@@ -168,7 +169,11 @@ fn quarter_car_advance(p: QuarterCarParams, road: Road, dt_s: f32, run: ptr<func
                 static_contact_n);
             (*run).acc = acc;
         }
-        (*run).comfort = comfort_sample(p.comfort, (*run).comfort, out.hull_accel_mps2, step >= metrics_from_step);
+        let c = comfort_sample(p.comfort, (*run).comfort, out.hull_accel_mps2, step >= metrics_from_step);
+        (*run).comfort = c.state;
+        if (SEAT_BANDS) {
+            bands_sample(design, bands, out.hull_accel_mps2, c.aw, step >= metrics_from_step);
+        }
         (*run).hull_accel_mps2 = out.hull_accel_mps2;
         let n = s.next;
         let finite = is_finite(n.hull_z_m) && is_finite(n.hull_v_mps) && is_finite(n.wheel_z_m)

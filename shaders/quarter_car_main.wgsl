@@ -22,6 +22,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let p = designs[spec.design];
     let step_end = min(spec.steps, run.step + chunk.steps);
-    quarter_car_advance(p, spec.road, spec.dt_s, &run, step_end, spec.metrics_from_step);
+    var bands: BandState;
+    if (SEAT_BANDS) {
+        bands = band_states[i];
+    }
+    quarter_car_advance(p, spec.road, spec.dt_s, &run, step_end, spec.metrics_from_step, spec.design, &bands);
     states[i] = run;
+    if (SEAT_BANDS) {
+        band_states[i] = bands;
+    }
 }

@@ -1,15 +1,16 @@
 //! The benchmark workload shared by `hydrogas bench` and `cargo bench`: N designs of on-off
 //! sky-hook with the ideal valve (Csky spread over 0–30 000 N s/m) on the paper's course (seven
 //! 4 m waves of 150 mm, entered at once) at 40 km/h, each run integrated for a fixed number of
-//! steps: 2000 steps (1 s) cover five and a half waves.
+//! steps: 2000 steps (1 s) cover five and a half waves. With `bands`, the runs also carry the
+//! seat's 1/3-octave filters (`[exposure] bands`), so the two workloads price the bands.
 
 use crate::error::Result;
 use crate::study::plan::Plan;
 use crate::study::Study;
 use std::path::Path;
 
-/// A plan of `runs` runs of `steps` RK4 steps each (0.5 ms).
-pub fn bench_plan(runs: u64, steps: u32) -> Result<Plan> {
+/// A plan of `runs` runs of `steps` RK4 steps each (0.5 ms), with or without seat bands.
+pub fn bench_plan(runs: u64, steps: u32, bands: bool) -> Result<Plan> {
     let text = format!(
         r#"[study]
 name = "bench"
@@ -28,6 +29,8 @@ amplitude_m = 0.15
 waves = 7
 lead_in_m = 0.0
 lead_out_m = 20.0
+[exposure]
+bands = {bands}
 [sweep]
 "control.csky_ns_per_m" = {{ from = 0, to = 30000, steps = {runs} }}
 "#,

@@ -11,5 +11,6 @@ pub mod output;
 pub mod plot;
 pub mod real;
 pub mod study;
+pub mod table;
 pub mod terrain;
 pub mod text;

@@ -87,8 +87,16 @@ fn chart_on<'a, 'b>(
         .map_err(|e| e.to_string())
 }
 
-/// The grid and the axis labels.
-fn draw_mesh(chart: &mut Chart, x_label: &str, y_label: &str) -> std::result::Result<(), String> {
+/// The grid and the axis labels (linear or logarithmic axes).
+fn draw_mesh<X, Y>(
+    chart: &mut ChartContext<'_, SVGBackend<'_>, plotters::coord::cartesian::Cartesian2d<X, Y>>,
+    x_label: &str,
+    y_label: &str,
+) -> std::result::Result<(), String>
+where
+    X: plotters::coord::ranged1d::Ranged + plotters::coord::ranged1d::ValueFormatter<X::ValueType>,
+    Y: plotters::coord::ranged1d::Ranged + plotters::coord::ranged1d::ValueFormatter<Y::ValueType>,
+{
     chart
         .configure_mesh()
         .x_desc(x_label)
@@ -314,4 +322,100 @@ fn draw_stacked_chart(svg: &mut String, title: &str, panels: &[Panel]) -> Result
         }
     }
     root.present().map_err(|e| fail(e.to_string()))
+}
+
+/// A log-log chart of 1/3-octave spectra (`runs`, solid, one colour each) over exposure
+/// boundaries (`boundaries`, dashed grey, each labelled with its time at its right end): the
+/// paper's Fig. 10 view. Non-positive values are left out (a log axis cannot show them).
+pub fn spectrum_chart(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    runs: &[Series],
+    boundaries: &[Series],
+) -> Result<String> {
+    use plotters::coord::combinators::IntoLogRange;
+    let fail = |e: String| Error::Run(format!("drawing the plot `{title}`: {e}"));
+    let positive = |s: &Series| -> Vec<(f64, f64)> {
+        s.points
+            .iter()
+            .copied()
+            .filter(|&(x, y)| x > 0.0 && y > 0.0 && x.is_finite() && y.is_finite())
+            .collect()
+    };
+    let run_points: Vec<Vec<(f64, f64)>> = runs.iter().map(positive).collect();
+    let boundary_points: Vec<Vec<(f64, f64)>> = boundaries.iter().map(positive).collect();
+    let (x0, x1, y0, y1) = bounds(run_points.iter().chain(&boundary_points).flatten());
+    let (x0, x1) = if x0.is_finite() {
+        (x0, x1)
+    } else {
+        (1.0, 80.0)
+    };
+    let (y0, y1) = if y0.is_finite() {
+        (y0, y1)
+    } else {
+        (0.01, 10.0)
+    };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (960, 640)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 22))
+            .margin(12)
+            .x_label_area_size(48)
+            .y_label_area_size(80)
+            .build_cartesian_2d(
+                (x0 / 1.1..x1 * 1.1).log_scale(),
+                (y0 / 1.5..y1 * 1.5).log_scale(),
+            )
+            .map_err(|e| fail(e.to_string()))?;
+        draw_mesh(&mut chart, x_label, y_label).map_err(fail)?;
+        let grey = RGBColor(120, 120, 120);
+        for (s, points) in boundaries.iter().zip(&boundary_points) {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    points.iter().copied(),
+                    6,
+                    4,
+                    grey.stroke_width(1),
+                ))
+                .map_err(|e| fail(e.to_string()))?;
+            if let Some(&end) = points.last() {
+                chart
+                    .draw_series([Text::new(
+                        s.name.to_string(),
+                        end,
+                        ("sans-serif", 13).into_font().color(&grey),
+                    )])
+                    .map_err(|e| fail(e.to_string()))?;
+            }
+        }
+        for (i, (s, points)) in runs.iter().zip(&run_points).enumerate() {
+            let colour = PALETTE[i % PALETTE.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    points.iter().copied(),
+                    colour.stroke_width(2),
+                ))
+                .map_err(|e| fail(e.to_string()))?
+                .label(s.name)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            chart
+                .draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))
+                .map_err(|e| fail(e.to_string()))?;
+        }
+        if !runs.is_empty() {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| fail(e.to_string()))?;
+        }
+        root.present().map_err(|e| fail(e.to_string()))?;
+    }
+    Ok(svg)
 }

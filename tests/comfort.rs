@@ -158,3 +158,63 @@ fn comfort_labels_follow_iso_2631_annex_c() {
         assert_eq!(comfort_label(aw), label, "{aw}");
     }
 }
+
+#[test]
+fn daily_exposure_times_of_a_tone_have_the_directive_closed_forms() {
+    // Directive 2002/44/EC Art. 3: A(8) = a_w √(T/8 h) reaches 0.5 (action) and 1.15 m/s²
+    // (limit); the dose VDV (T/t)^¼ reaches 9.1 and 21 m/s^1.75. For A sin ωt the weighted
+    // tone has a_w = |Wk| A/√2 and ∫a_w⁴ dt = 3/8 (|Wk| A)⁴ t over whole periods. The 0.5 %
+    // tolerance covers the discretised Wk (< 0.1 % at these frequencies, squared in the times
+    // by a_w and to the fourth power by VDV).
+    for (f, a) in [(1.0, 0.8), (4.0, 1.3), (6.3, 0.4), (16.0, 2.5)] {
+        for (label, (m, t)) in [
+            ("f64", tone::<f64>(f, a, 30.0, 40.0)),
+            ("f32", tone::<f32>(f, a, 30.0, 40.0)),
+        ] {
+            let b = wk_analog_magnitude(f) * a;
+            let aw = b / 2f64.sqrt();
+            let vdv4 = 3.0 / 8.0 * b.powi(4) * t;
+            for (name, got, expected) in [
+                ("action", m.exposure_action_h, 8.0 * (0.5 / aw).powi(2)),
+                ("limit", m.exposure_limit_h, 8.0 * (1.15 / aw).powi(2)),
+                (
+                    "action by VDV",
+                    m.exposure_action_vdv_h,
+                    t * 9.1f64.powi(4) / vdv4 / 3600.0,
+                ),
+                (
+                    "limit by VDV",
+                    m.exposure_limit_vdv_h,
+                    t * 21f64.powi(4) / vdv4 / 3600.0,
+                ),
+            ] {
+                assert!(
+                    (got / expected - 1.0).abs() < 0.005,
+                    "{label} {f} Hz {name}: {got} h vs {expected} h"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_weighted_rms_of_half_a_metre_per_second_squared_reaches_the_action_value_in_eight_hours() {
+    // The amplitude that makes the analog a_w exactly 0.5 m/s² at 4 Hz: the action value is
+    // reached after 8 h within the discretised filter's error (squared).
+    let f = 4.0;
+    let a = 0.5 * 2f64.sqrt() / wk_analog_magnitude(f);
+    let (m, _) = tone::<f64>(f, a, 30.0, 40.0);
+    assert!(
+        (m.accel_wk_rms_mps2 - 0.5).abs() < 0.5 * 1e-3,
+        "a_w {}",
+        m.accel_wk_rms_mps2
+    );
+    assert!(
+        (m.exposure_action_h - 8.0).abs() < 8.0 * 2e-3,
+        "{} h",
+        m.exposure_action_h
+    );
+    // No vibration, no limit: the times are infinite, not a division error.
+    let (still, _) = tone::<f64>(f, 0.0, 1.0, 1.0);
+    assert!(still.exposure_action_h.is_infinite() && still.exposure_limit_vdv_h.is_infinite());
+}

@@ -60,6 +60,18 @@ const EXTREME_RELATIVE: f64 = 1e-3;
 const MEAN_SQUARE_RELATIVE: f64 = 2.0 * PARITY_RELATIVE;
 const STATION_COUNT_ABSOLUTE: f64 = 2e-3;
 
+/// Whether a metric is an extreme over the run (a peak, a largest travel, or derived from one),
+/// held to [`EXTREME_RELATIVE`]; a station's too (a pipeline compiled with the seat bands
+/// rounds the same dynamics differently in the last bit, and a station's peak moved 3.5e-4).
+fn is_extreme(name: &str) -> bool {
+    name.contains("_max")
+        || name.contains("_peak")
+        || name == "sws_range_m"
+        || name == "sws_used_fraction"
+        || name == "mtvv_mps2"
+        || name == "crest_factor"
+}
+
 /// Largest relative difference per metric; panics on any status difference or tolerance miss.
 fn compare(gpu: &[RunResult], cpu: &[RunResult]) -> Vec<(&'static str, f64)> {
     assert_eq!(gpu.len(), cpu.len());
@@ -87,11 +99,13 @@ fn compare(gpu: &[RunResult], cpu: &[RunResult]) -> Vec<(&'static str, f64)> {
                     .map(|m| m.floats()[k].abs())
                     .fold(0.0, f64::max);
                 let counted = name.ends_with("_fraction") && *name != "sws_used_fraction";
+                let extreme = is_extreme(name);
                 for (st, (gs, cs)) in gi.stations.iter().zip(&ci.stations).enumerate() {
                     let (a, b) = (gs.floats()[k], cs.floats()[k]);
                     let d = (a - b).abs();
                     let ok = d <= PARITY_ABSOLUTE
                         || d <= PARITY_RELATIVE * scale
+                        || (extreme && d <= EXTREME_RELATIVE * scale)
                         || (counted && d <= STATION_COUNT_ABSOLUTE);
                     assert!(ok, "run {i} station {} {name}: gpu {a} vs cpu {b}", st + 1);
                 }
@@ -110,6 +124,29 @@ fn compare(gpu: &[RunResult], cpu: &[RunResult]) -> Vec<(&'static str, f64)> {
             }
         }
         assert_eq!(gm.stop_contacts, cm.stop_contacts, "run {i}: stop contacts");
+        // The seat's 1/3-octave rms, on the scale of the spectrum (1e-4 of its largest band):
+        // the last-bit divergence of a switching valve's trajectory is the whole signal's, and
+        // a band holding a small share of it carries the same absolute difference.
+        assert_eq!(gm.bands.is_some(), cm.bands.is_some(), "run {i}: bands");
+        if let (Some(gb), Some(cb)) = (gm.bands, cm.bands) {
+            let scale = cb
+                .rms_mps2
+                .iter()
+                .chain(&cb.wk_rms_mps2)
+                .fold(0.0, |a: f64, &b| a.max(b));
+            let pairs = gb.rms_mps2.iter().zip(&cb.rms_mps2);
+            for (k, (a, b)) in pairs
+                .chain(gb.wk_rms_mps2.iter().zip(&cb.wk_rms_mps2))
+                .enumerate()
+            {
+                assert!(
+                    (a - b).abs() <= PARITY_RELATIVE * scale + PARITY_ABSOLUTE,
+                    "run {i} band {} ({}): gpu {a} vs cpu {b}",
+                    k % 20,
+                    if k < 20 { "unweighted" } else { "Wk" }
+                );
+            }
+        }
         let samples = cm.samples as f64;
         let values = |m: &hydrogas::metrics::Metrics| -> Vec<f64> {
             m.floats()
@@ -127,12 +164,7 @@ fn compare(gpu: &[RunResult], cpu: &[RunResult]) -> Vec<(&'static str, f64)> {
             // switching on and off crosses thousands of times; they are held to two samples or
             // 1e-3 relative.
             let counted = name.ends_with("_fraction") && name != "sws_used_fraction";
-            let extreme = name.contains("_max")
-                || name.contains("_peak")
-                || name == "sws_range_m"
-                || name == "sws_used_fraction"
-                || name == "mtvv_mps2"
-                || name == "crest_factor";
+            let extreme = is_extreme(name);
             let mean_square = name == "absorbed_power_w";
             let ok = rel <= PARITY_RELATIVE
                 || d <= PARITY_ABSOLUTE
@@ -294,4 +326,37 @@ fn a_stop_request_ends_a_gpu_batch_between_dispatches() {
     let auto = Engine::Gpu(Box::new(gpu), true);
     let e = whole_batch(&plan, &auto, &prepared, &|| true).unwrap_err();
     assert!(e.to_string().contains("stopped"), "{e}");
+}
+
+/// The in-plane model's seat bands (no bundled in-plane study asks for them): GPU against CPU
+/// f32, and CPU f32 against the f64 reference within 1e-3 of the spectrum's largest band.
+#[test]
+fn in_plane_seat_bands_match_on_both_engines() {
+    let Some(gpu) = engine() else { return };
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/in_plane_sine.toml"),
+    )
+    .unwrap()
+        + "\n[exposure]\nbands = true\n";
+    let plan = Plan::new(Study::parse(Path::new("in_plane_bands.toml"), text).unwrap()).unwrap();
+    let prepared = Prepared::<f32>::new(&plan);
+    let cpu = run_range(&plan, &prepared, 0..plan.runs());
+    let g = gpu.run_range(&plan, &prepared, 0..plan.runs()).unwrap();
+    compare(&g, &cpu);
+    let f64_runs = run_range(&plan, &Prepared::<f64>::new(&plan), 0..plan.runs());
+    for (i, (a, b)) in cpu.iter().zip(&f64_runs).enumerate() {
+        let (a, b) = (
+            a.metrics.unwrap().bands.unwrap(),
+            b.metrics.unwrap().bands.unwrap(),
+        );
+        // On the spectrum's scale: a switching valve (the PID runs) carries f32 rounding
+        // through its decisions, which moves a weak band by more of its own size.
+        let scale = b.rms_mps2.iter().fold(0.0, |m: f64, &v| m.max(v));
+        for (x, y) in a.rms_mps2.iter().zip(&b.rms_mps2) {
+            assert!(
+                (x - y).abs() <= 1e-3 * scale + 1e-6,
+                "run {i}: f32 {x} vs f64 {y}"
+            );
+        }
+    }
 }

@@ -34,6 +34,8 @@ fn lanes_equal_scalar_on_the_bundled_studies() {
         "paper_csky_sweep.toml",
         "passive_vs_semiactive.toml",
         "iso8608_classes.toml",
+        // The seat's 1/3-octave bands ride in the lanes too.
+        "exposure_iso8608.toml",
     ] {
         assert_lanes_equal_scalar(&bundled(name));
     }

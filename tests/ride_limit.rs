@@ -5,7 +5,8 @@ mod common;
 
 use common::{f64_col, hydrogas, run_ok, str_col, table};
 use hydrogas::analysis::ride_limit::{
-    bisect, interpolate, ride_limits, Method, RideLimitStatus, ABSORBED_POWER_LIMIT_W,
+    bisect, interpolate, ride_limits, Criterion, Method, RideLimitStatus, Target,
+    ABSORBED_POWER_LIMIT_W,
 };
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
@@ -49,8 +50,13 @@ fn crossings_interpolate_between_the_bracketing_speeds() {
 }
 
 fn plan(speeds: &str) -> Plan {
+    plan_on(0.0254, speeds)
+}
+
+/// The passive quarter-car on a 60 m NRMM course of `rms_m` at `speeds`.
+fn plan_on(rms_m: f64, speeds: &str) -> Plan {
     let text = format!(
-        "[study]\nname = \"r\"\nseed = 3\n[control]\nlaw = \"passive\"\n[terrain]\nkind = \"rms-elevation\"\nrms_m = 0.0254\nlength_m = 60.0\nlead_in_m = 2.0\nlead_out_m = 2.0\n[sweep]\nspeed_kmh = {speeds}\n"
+        "[study]\nname = \"r\"\nseed = 3\n[control]\nlaw = \"passive\"\n[terrain]\nkind = \"rms-elevation\"\nrms_m = {rms_m}\nlength_m = 60.0\nlead_in_m = 2.0\nlead_out_m = 2.0\n[sweep]\nspeed_kmh = {speeds}\n"
     );
     Plan::new(Study::parse(Path::new("r.toml"), text).unwrap()).unwrap()
 }
@@ -60,9 +66,8 @@ fn bisection_agrees_with_a_dense_speed_sweep_within_its_spacing() {
     let dense: Vec<String> = (5..=55).map(|v| v.to_string()).collect();
     let dense = plan(&format!("[{}]", dense.join(", ")));
     let coarse = plan("[5, 15, 25, 35, 45, 55]");
-    let from_sweep =
-        ride_limits::<f32>(&dense, ABSORBED_POWER_LIMIT_W, Method::Interpolate, 0.1)[0];
-    let by_bisection = ride_limits::<f32>(&coarse, ABSORBED_POWER_LIMIT_W, Method::Bisect, 0.05)[0];
+    let from_sweep = ride_limits::<f32>(&dense, &POWER, Method::Interpolate, 0.1)[0];
+    let by_bisection = ride_limits::<f32>(&coarse, &POWER, Method::Bisect, 0.05)[0];
     let (a, b) = (
         from_sweep.speed_kmh.unwrap(),
         by_bisection.speed_kmh.unwrap(),
@@ -115,4 +120,118 @@ fn the_ride_limit_command_writes_one_row_per_design_and_terrain() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("at least two speeds"));
+}
+
+const POWER: Target = Target {
+    criterion: Criterion::AbsorbedPower,
+    limit_w: ABSORBED_POWER_LIMIT_W,
+    day_h: 8.0,
+};
+
+#[test]
+fn an_exposure_target_finds_the_speed_where_a_day_reaches_the_value() {
+    // The speed at which a 4 h day reaches the A(8) action value is where a_w = 0.5 √(8/4):
+    // interpolating a_w on a dense sweep gives it independently of the search.
+    let speeds: Vec<String> = (5..=60).map(|v| v.to_string()).collect();
+    let dense = plan_on(0.01, &format!("[{}]", speeds.join(", ")));
+    let coarse = plan_on(0.01, "[5, 20, 35, 50, 60]");
+    let day_h = 4.0;
+    let a8 = Target {
+        criterion: Criterion::A8Action,
+        limit_w: ABSORBED_POWER_LIMIT_W,
+        day_h,
+    };
+    let found = ride_limits::<f64>(&coarse, &a8, Method::Bisect, 0.05)[0];
+    assert_eq!(found.status, RideLimitStatus::Found);
+    let prepared = hydrogas::engine::cpu::Prepared::<f64>::new(&dense);
+    let rows = hydrogas::engine::cpu::run_range(&dense, &prepared, 0..dense.runs());
+    let aw: Vec<Option<f64>> = rows
+        .iter()
+        .map(|r| r.metrics.map(|m| m.comfort.accel_wk_rms_mps2))
+        .collect();
+    let threshold = 0.5 * (8.0f64 / day_h).sqrt();
+    let (by_sweep, st) = interpolate(&dense.speeds_kmh, &aw, threshold);
+    assert_eq!(st, RideLimitStatus::Found);
+    let (a, b) = (by_sweep.unwrap(), found.speed_kmh.unwrap());
+    eprintln!(
+        "4 h at the A(8) action value: {b:.2} km/h by bisection, {a:.2} km/h on a 1 km/h sweep"
+    );
+    assert!((a - b).abs() <= 1.0, "{a} vs {b}");
+    // At that speed the run's own column says 4 h.
+    let at = hydrogas::engine::cpu::run_at_speed(
+        &coarse,
+        &hydrogas::engine::cpu::Prepared::<f64>::new(&coarse),
+        0,
+        0,
+        b,
+    );
+    let hours = at.metrics.unwrap().comfort.exposure_action_h;
+    assert!((hours / day_h - 1.0).abs() < 0.01, "{hours} h");
+    // The dose target: at the speed found, the run's own VDV column says a 4 h day reaches
+    // 9.1 m/s^1.75 (to the bisection's tolerance, which moves VDV⁴ by some 1 %).
+    let vdv = Target {
+        criterion: Criterion::VdvAction,
+        ..a8
+    };
+    let found = ride_limits::<f64>(&coarse, &vdv, Method::Bisect, 0.05)[0];
+    let v = found.speed_kmh.unwrap();
+    let at = hydrogas::engine::cpu::run_at_speed(
+        &coarse,
+        &hydrogas::engine::cpu::Prepared::<f64>::new(&coarse),
+        0,
+        0,
+        v,
+    );
+    let hours = at.metrics.unwrap().comfort.exposure_action_vdv_h;
+    assert!((hours / day_h - 1.0).abs() < 0.02, "{hours} h at {v} km/h");
+}
+
+#[test]
+fn ride_limit_arguments_belong_to_their_criterion() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = dir.path().join("r.toml");
+    std::fs::write(
+        &s,
+        "[study]\nname = \"r\"\n[terrain]\nkind = \"rms-elevation\"\nrms_m = 0.0254\nlength_m = 40.0\n[sweep]\nspeed_kmh = [5, 60]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("l.arrow");
+    let (s, o) = (s.to_str().unwrap(), out.to_str().unwrap());
+    for (args, expected) in [
+        (vec!["--day-h", "4"], "argument `--day-h`"),
+        (
+            vec!["--criterion", "a8-limit", "--limit-w", "6"],
+            "argument `--limit-w`",
+        ),
+        (
+            vec!["--criterion", "a8-limit", "--day-h", "0"],
+            "above 0 and at most 24",
+        ),
+        (
+            vec!["--criterion", "vdv-limit", "--day-h", "25"],
+            "above 0 and at most 24",
+        ),
+    ] {
+        let mut a = vec!["ride-limit", s, "-o", o];
+        a.extend(args);
+        let r = hydrogas(&a);
+        assert_eq!(r.status.code(), Some(2), "{a:?}");
+        assert!(
+            String::from_utf8_lossy(&r.stderr).contains(expected),
+            "{a:?}"
+        );
+        assert!(!out.exists());
+    }
+    let r = run_ok(&[
+        "ride-limit",
+        s,
+        "-o",
+        o,
+        "--criterion",
+        "a8-action",
+        "--day-h",
+        "4",
+    ]);
+    assert!(String::from_utf8_lossy(&r.stderr).contains("A(8) action value 0.5 m/s² in a 4 h day"));
+    assert_eq!(table(&out).num_rows(), 1);
 }

@@ -3,6 +3,7 @@
 
 use hydrogas::engine::gpu::RunSpec;
 use hydrogas::engine::shaders::{quarter_car_shader, validate};
+use hydrogas::metrics::bands::{BandFilters, BandState};
 use hydrogas::model::control::*;
 use hydrogas::model::quarter_car::{QuarterCarParams, RunState};
 
@@ -35,6 +36,12 @@ fn shared_structs_have_the_rust_layout() {
         struct_size(&m, "RunState") as usize,
         std::mem::size_of::<RunState<f32>>()
     );
+    for (name, size) in [
+        ("BandFilters", std::mem::size_of::<BandFilters<f32>>()),
+        ("BandState", std::mem::size_of::<BandState<f32>>()),
+    ] {
+        assert_eq!(struct_size(&m, name) as usize, size, "{name}");
+    }
     assert_eq!(
         struct_size(&m, "RunSpec") as usize,
         std::mem::size_of::<RunSpec>()
@@ -89,21 +96,35 @@ fn shared_constants_have_the_rust_values() {
     }
 }
 
+/// SPIR-V words of a validated module with the override `SEAT_BANDS` set to `bands` (the
+/// pipeline constants are applied first, as wgpu does when it creates a pipeline).
+fn spirv(module: &naga::Module, bands: bool) -> Vec<u32> {
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(module)
+    .unwrap();
+    let mut constants = naga::back::PipelineConstants::default();
+    constants.insert("SEAT_BANDS".to_string(), f64::from(u8::from(bands)));
+    let (module, info) = naga::back::pipeline_constants::process_overrides(
+        module,
+        &info,
+        Some((naga::ShaderStage::Compute, "main")),
+        &constants,
+    )
+    .unwrap();
+    naga::back::spv::write_vec(&module, &info, &naga::back::spv::Options::default(), None).unwrap()
+}
+
 #[test]
 fn quarter_car_shader_compiles_to_spirv() {
     // The Vulkan path (lavapipe, most Linux GPUs) goes through naga's SPIR-V writer, whose
     // failures otherwise surface only at pipeline creation on a device.
     let module = validate(&quarter_car_shader()).unwrap();
-    let info = naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::empty(),
-    )
-    .validate(&module)
-    .unwrap();
-    let words =
-        naga::back::spv::write_vec(&module, &info, &naga::back::spv::Options::default(), None)
-            .unwrap();
-    assert!(words.len() > 1000);
+    for bands in [false, true] {
+        assert!(spirv(&module, bands).len() > 1000);
+    }
 }
 
 #[test]
@@ -111,13 +132,9 @@ fn in_plane_shader_validates_and_compiles_to_spirv() {
     use hydrogas::engine::shaders::in_plane_shader;
     use hydrogas::model::in_plane::{InPlaneParams, InPlaneRunState};
     let module = validate(&in_plane_shader()).unwrap_or_else(|e| panic!("{e}"));
-    let info = naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::empty(),
-    )
-    .validate(&module)
-    .unwrap();
-    naga::back::spv::write_vec(&module, &info, &naga::back::spv::Options::default(), None).unwrap();
+    for bands in [false, true] {
+        assert!(spirv(&module, bands).len() > 1000);
+    }
     assert_eq!(
         struct_size(&module, "InPlaneParams") as usize,
         std::mem::size_of::<InPlaneParams<f32>>()

@@ -1,7 +1,8 @@
 //! Ride-limited speed (NRMM): the speed at which the absorbed power at the seat reaches a limit
-//! (the US Army's 6 W), per design and terrain case. Found on the study's speed axis by linear
-//! interpolation between the speeds that bracket the first crossing, or refined inside that
-//! bracket by bisection over extra runs.
+//! (the US Army's 6 W), per design and terrain case — or, by Directive 2002/44/EC, the speed at
+//! which a day of given hours of driving reaches the daily exposure action or limit value
+//! (A(8) or VDV). Found on the study's speed axis by linear interpolation between the speeds
+//! that bracket the first crossing, or refined inside that bracket by bisection over extra runs.
 
 use crate::engine::cpu::{run_at_speed, run_range, CpuPrecision, Prepared};
 use crate::engine::Status;
@@ -10,6 +11,75 @@ use rayon::prelude::*;
 
 /// The US Army ride limit on absorbed power, W.
 pub const ABSORBED_POWER_LIMIT_W: f64 = 6.0;
+
+/// Which daily exposure value of Directive 2002/44/EC Art. 3(2) a day's driving must reach.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Criterion {
+    /// Mean absorbed power at the seat reaches `--limit-w` (default 6 W).
+    AbsorbedPower,
+    /// A(8) of a day of `--day-h` hours reaches the action value, 0.5 m/s².
+    A8Action,
+    /// A(8) reaches the limit value, 1.15 m/s².
+    A8Limit,
+    /// The day's vibration dose value reaches the action value, 9.1 m/s^1.75.
+    VdvAction,
+    /// The day's vibration dose value reaches the limit value, 21 m/s^1.75.
+    VdvLimit,
+}
+
+/// What a ride-limited speed is the speed of: a quantity that grows with speed reaching a
+/// threshold.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Target {
+    pub criterion: Criterion,
+    /// The absorbed-power limit, W (for [`Criterion::AbsorbedPower`]).
+    pub limit_w: f64,
+    /// Hours of driving a day (for the exposure criteria).
+    pub day_h: f64,
+}
+
+impl Target {
+    /// The threshold the run's [`severity`](Self::severity) is compared with: W, m/s² or
+    /// m/s^1.75.
+    pub fn threshold(&self) -> f64 {
+        use crate::metrics::exposure::*;
+        match self.criterion {
+            Criterion::AbsorbedPower => self.limit_w,
+            Criterion::A8Action => A8_ACTION_MPS2,
+            Criterion::A8Limit => A8_LIMIT_MPS2,
+            Criterion::VdvAction => VDV_ACTION_MPS1_75,
+            Criterion::VdvLimit => VDV_LIMIT_MPS1_75,
+        }
+    }
+
+    /// The quantity of a run that reaches the threshold: the absorbed power, the day's
+    /// A(8) = a_w √(T/8 h), or the day's dose VDV (T/t)^¼ with t the run's sampled time.
+    pub fn severity(&self, m: &crate::metrics::Metrics, dt_s: f64) -> f64 {
+        use crate::metrics::exposure::{a8_mps2, daily_vdv_mps1_75};
+        let c = &m.comfort;
+        match self.criterion {
+            Criterion::AbsorbedPower => c.absorbed_power_w,
+            Criterion::A8Action | Criterion::A8Limit => a8_mps2(c.accel_wk_rms_mps2, self.day_h),
+            Criterion::VdvAction | Criterion::VdvLimit => {
+                daily_vdv_mps1_75(c.vdv_mps1_75, m.samples as f64 * dt_s, self.day_h)
+            }
+        }
+    }
+
+    /// The target in words: `absorbed power 6 W`, `A(8) action value 0.5 m/s² over 4 h`.
+    pub fn label(&self) -> String {
+        let day = crate::text::number(self.day_h);
+        match self.criterion {
+            Criterion::AbsorbedPower => {
+                format!("absorbed power {} W", crate::text::number(self.limit_w))
+            }
+            Criterion::A8Action => format!("A(8) action value 0.5 m/s² in a {day} h day"),
+            Criterion::A8Limit => format!("A(8) limit value 1.15 m/s² in a {day} h day"),
+            Criterion::VdvAction => format!("VDV action value 9.1 m/s^1.75 in a {day} h day"),
+            Criterion::VdvLimit => format!("VDV limit value 21 m/s^1.75 in a {day} h day"),
+        }
+    }
+}
 
 /// How a search for the ride-limited speed ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -133,14 +203,15 @@ pub fn bisect(
 }
 
 /// The ride-limited speed of every (design, terrain case) of the plan, on the CPU engine: the
-/// plan's runs give the absorbed power along its speed axis, and `Bisect` refines the first
-/// bracketing interval with runs at intermediate speeds.
+/// plan's runs give the target's severity (absorbed power, A(8) or daily VDV) along its speed
+/// axis, and `Bisect` refines the first bracketing interval with runs at intermediate speeds.
 pub fn ride_limits<R: CpuPrecision>(
     plan: &Plan,
-    limit_w: f64,
+    target: &Target,
     method: Method,
     tolerance_kmh: f64,
 ) -> Vec<RideLimit> {
+    let limit_w = target.threshold();
     let prepared = Prepared::<R>::new(plan);
     let results = run_range(plan, &prepared, 0..plan.runs());
     let mut order: Vec<usize> = (0..plan.speeds_kmh.len()).collect();
@@ -148,9 +219,17 @@ pub fn ride_limits<R: CpuPrecision>(
     let speeds: Vec<f64> = order.iter().map(|&i| plan.speeds_kmh[i]).collect();
     let n_speeds = speeds.len() as u64;
     let n_terrains = plan.terrains.len() as u64;
-    let power = |r: &crate::engine::RunResult| {
+    let dt_s = |design_id: u64| match &plan.designs[design_id as usize].state {
+        crate::study::plan::DesignState::Ready(model, _) => model.simulation.dt_s,
+        _ => f64::NAN,
+    };
+    let power = |r: &crate::engine::RunResult, design_id: u64| {
         (r.status == Status::Ok)
-            .then(|| r.metrics.map(|m| m.comfort.absorbed_power_w))
+            .then(|| {
+                r.metrics
+                    .as_ref()
+                    .map(|m| target.severity(m, dt_s(design_id)))
+            })
             .flatten()
     };
     (0..plan.designs.len() as u64 * n_terrains)
@@ -160,7 +239,7 @@ pub fn ride_limits<R: CpuPrecision>(
             let first = pair * n_speeds;
             let powers: Vec<Option<f64>> = order
                 .iter()
-                .map(|&i| power(&results[(first + i as u64) as usize]))
+                .map(|&i| power(&results[(first + i as u64) as usize], design_id))
                 .collect();
             let mut runs = n_speeds as u32;
             let (speed_kmh, status) = match method {
@@ -170,7 +249,10 @@ pub fn ride_limits<R: CpuPrecision>(
                     Ok(k) => {
                         let at = |i: usize| (speeds[i], powers[i].unwrap_or(0.0));
                         let (v, extra, s) = bisect(at(k - 1), at(k), limit_w, tolerance_kmh, |v| {
-                            power(&run_at_speed(plan, &prepared, design_id, terrain_id, v))
+                            power(
+                                &run_at_speed(plan, &prepared, design_id, terrain_id, v),
+                                design_id,
+                            )
                         });
                         runs += extra;
                         (v, s)

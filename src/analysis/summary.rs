@@ -5,7 +5,7 @@
 use crate::error::{Error, Result};
 use crate::metrics::comfort::COMFORT_METRICS;
 use crate::metrics::FLOAT_METRICS;
-use crate::output::arrow::PITCH_METRICS;
+use crate::output::arrow::{BOUNDARY_COLUMNS, PITCH_METRICS};
 use arrow::array::{Array, ArrayRef, AsArray, Float64Array, StringArray, UInt64Array};
 use arrow::datatypes::{DataType, Field, Float64Type, Schema, UInt32Type, UInt64Type};
 use arrow::record_batch::RecordBatch;
@@ -25,12 +25,20 @@ const RUN_COLUMNS: [&str; 6] = [
     "comfort_label",
 ];
 
-/// Whether a column is a per-run metric (every metric is a cost: larger is worse).
+/// Whether a column is a per-run metric.
 pub fn is_metric(name: &str) -> bool {
     FLOAT_METRICS.contains(&name)
         || COMFORT_METRICS.contains(&name)
         || PITCH_METRICS.contains(&name)
+        || BOUNDARY_COLUMNS[0] == name
         || name == "stop_contacts"
+}
+
+/// Whether a metric is a good, larger better: the hours of driving a day that reach an
+/// exposure value or that a boundary table permits. Every other metric is a cost (larger is
+/// worse); the band of the worst exposure, `exposure_boundary_band_hz`, is no metric at all.
+pub fn larger_is_better(name: &str) -> bool {
+    name.starts_with("exposure_") && name.ends_with("_h")
 }
 
 /// Whether a column is a varied design or terrain parameter (a dotted path, or `variant`).
@@ -138,7 +146,18 @@ pub fn group_rows(table: &RecordBatch, by: &[String]) -> Result<Vec<Vec<usize>>>
     Ok(groups.into_values().collect())
 }
 
+/// [`summarize_as`] with each metric's own sense ([`larger_is_better`]): `p95` and `worst` of
+/// a cost are its 95th percentile and largest value, of a good its 5th percentile and least.
 pub fn summarize(table: &RecordBatch, by: &[String]) -> Result<RecordBatch> {
+    summarize_as(table, by, larger_is_better)
+}
+
+/// The summary with `better_high(column)` naming the metrics whose larger values are better.
+pub fn summarize_as(
+    table: &RecordBatch,
+    by: &[String],
+    better_high: impl Fn(&str) -> bool,
+) -> Result<RecordBatch> {
     let groups = group_rows(table, by)?;
     let keys: Vec<&ArrayRef> = by.iter().filter_map(|b| table.column_by_name(b)).collect();
     let status = table
@@ -208,11 +227,23 @@ pub fn summarize(table: &RecordBatch, by: &[String]) -> Result<RecordBatch> {
         if !is_metric(f.name()) {
             continue;
         }
+        // A good is summarised as the cost of its negative, then turned back.
+        let sign = if better_high(f.name()) { -1.0 } else { 1.0 };
         let stats: Vec<[Option<f64>; 4]> = ok
             .iter()
             .map(|rows| {
-                let mut v: Vec<f64> = rows.iter().filter_map(|&r| value_of(c, r)).collect();
-                statistics(&mut v)
+                let mut v: Vec<f64> = rows
+                    .iter()
+                    .filter_map(|&r| value_of(c, r))
+                    .map(|x| sign * x)
+                    .collect();
+                let [mean, std, p95, worst] = statistics(&mut v);
+                [
+                    mean.map(|m| sign * m),
+                    std,
+                    p95.map(|p| sign * p),
+                    worst.map(|w| sign * w),
+                ]
             })
             .collect();
         for (s, stat) in STATISTICS.iter().enumerate() {

@@ -40,7 +40,13 @@ fn cpu_steps<R: CpuPrecision>(plan: &Plan, prepared: &Prepared<R>) -> Result<u64
         .sum())
 }
 
-pub fn bench(sizes: &[u64], steps: u32, threads: Option<usize>, cpu_only: bool) -> Result<()> {
+pub fn bench(
+    sizes: &[u64],
+    steps: u32,
+    threads: Option<usize>,
+    cpu_only: bool,
+    bands: bool,
+) -> Result<()> {
     let pool = thread_pool(threads)?;
     let gpus: Vec<GpuEngine> = if cpu_only {
         Vec::new()
@@ -50,52 +56,66 @@ pub fn bench(sizes: &[u64], steps: u32, threads: Option<usize>, cpu_only: bool) 
             .collect()
     };
     println!(
-        "workload: on-off sky-hook, ideal valve, paper course at 40 km/h, {steps} steps per run; cpu engine on {} threads; fastest of 3 below 5e7 run-steps",
-        pool.current_num_threads()
+        "workload: on-off sky-hook, ideal valve, paper course at 40 km/h, {steps} steps per run; cpu engine on {} threads; fastest of 3 below 5e7 run-steps{}",
+        pool.current_num_threads(),
+        if bands { "; each engine without and with the seat's 1/3-octave bands" } else { "" }
     );
     println!(
         "{:<48} {:>8} {:>12} {:>9} {:>14}",
         "engine", "runs", "run-steps", "seconds", "run-steps/s"
     );
+    let variants: &[bool] = if bands { &[false, true] } else { &[false] };
     for &runs in sizes {
-        let plan = bench_plan(runs, steps)?;
         let planned = runs * steps as u64;
-        let (p32, p64) = (Prepared::<f32>::new(&plan), Prepared::<f64>::new(&plan));
-        let mut rates = Vec::new();
-        for (name, (n, s)) in [
-            (
-                "cpu f32",
-                pool.install(|| timed(planned, || cpu_steps(&plan, &p32)))?,
-            ),
-            (
-                "cpu f64",
-                pool.install(|| timed(planned, || cpu_steps(&plan, &p64)))?,
-            ),
-        ] {
-            println!(
-                "{name:<48} {runs:>8} {n:>12} {s:>9.3} {:>14.4e}",
-                n as f64 / s
-            );
-            rates.push((name.to_string(), n as f64 / s));
+        // (engine, bands) → run-steps/s, in the order measured.
+        let mut rates: Vec<(String, bool, f64)> = Vec::new();
+        for &with_bands in variants {
+            let plan = bench_plan(runs, steps, with_bands)?;
+            let suffix = if with_bands { " +bands" } else { "" };
+            let (p32, p64) = (Prepared::<f32>::new(&plan), Prepared::<f64>::new(&plan));
+            let mut measured = vec![
+                (
+                    "cpu f32".to_string(),
+                    pool.install(|| timed(planned, || cpu_steps(&plan, &p32)))?,
+                ),
+                (
+                    "cpu f64".to_string(),
+                    pool.install(|| timed(planned, || cpu_steps(&plan, &p64)))?,
+                ),
+            ];
+            for g in &gpus {
+                let m = timed(planned, || {
+                    let results = g
+                        .run_range(&plan, &p32, 0..plan.runs())
+                        .map_err(|e| Error::Run(format!("{}: {e}", g.adapter.label())))?;
+                    Ok(results.iter().map(|r| r.steps as u64).sum())
+                })?;
+                measured.push((format!("gpu f32 {}", g.adapter.name), m));
+            }
+            for (name, (n, s)) in measured {
+                println!(
+                    "{:<48} {runs:>8} {n:>12} {s:>9.3} {:>14.4e}",
+                    format!("{name}{suffix}"),
+                    n as f64 / s
+                );
+                rates.push((name, with_bands, n as f64 / s));
+            }
         }
-        for g in &gpus {
-            let (n, s) = timed(planned, || {
-                let results = g
-                    .run_range(&plan, &p32, 0..plan.runs())
-                    .map_err(|e| Error::Run(format!("{}: {e}", g.adapter.label())))?;
-                Ok(results.iter().map(|r| r.steps as u64).sum())
-            })?;
-            let name = format!("gpu f32 {}", g.adapter.name);
-            println!(
-                "{name:<48} {runs:>8} {n:>12} {s:>9.3} {:>14.4e}",
-                n as f64 / s
-            );
-            rates.push((name, n as f64 / s));
-        }
-        for (name, rate) in rates.iter().skip(2) {
+        let plain: Vec<&(String, bool, f64)> = rates.iter().filter(|r| !r.1).collect();
+        for (name, _, rate) in plain.iter().skip(2) {
             println!(
                 "  ratio cpu f32 / {name} at {runs} runs: {:.3}",
-                rates[0].1 / rate
+                plain[0].2 / rate
+            );
+        }
+        for (name, _, with) in rates.iter().filter(|r| r.1) {
+            let without = plain
+                .iter()
+                .find(|r| &r.0 == name)
+                .map_or(f64::NAN, |r| r.2);
+            println!(
+                "  cost of the bands on {name} at {runs} runs: {:.2}x the run-steps time",
+                without / with
             );
         }
     }

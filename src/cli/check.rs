@@ -111,6 +111,21 @@ pub fn check(study_path: &Path, precision: Precision, threads: Option<usize>) ->
         bytes_label(gpu.profiles),
         bytes_label(gpu.batches)
     );
+    if plan.study.exposure.bands_on() {
+        println!(
+            "exposure   seat 1/3-octave bands 1–80 Hz (20, unweighted and Wk){}",
+            match &plan.boundaries {
+                Some(b) => format!(
+                    "; boundaries {} ({} curves, {}–{} h)",
+                    hydrogas::text::quoted(&b.file),
+                    b.table.curves.len(),
+                    hydrogas::text::number(b.table.curves[0].exposure_h),
+                    hydrogas::text::number(b.table.curves[b.table.curves.len() - 1].exposure_h)
+                ),
+                None => String::new(),
+            }
+        );
+    }
     println!(
         "output     {} of results ({} B per run)",
         bytes_label(size.runs.saturating_mul(size.row_bytes)),

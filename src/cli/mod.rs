@@ -110,6 +110,9 @@ enum Command {
         /// Time the CPU engine only.
         #[arg(long)]
         cpu_only: bool,
+        /// Time each engine without and with the seat's 1/3-octave bands, and their cost.
+        #[arg(long)]
+        bands: bool,
     },
     /// Pareto fronts: non-dominated sorting of the rows (or of designs aggregated over terrain
     /// realisations with --robust) into ranked fronts, crowding distance, hypervolume against a
@@ -159,7 +162,8 @@ enum Command {
         kind: PlotKind,
     },
     /// Robustness statistics: mean, standard deviation, p95 and worst of every metric over the
-    /// runs of each group (by default each design, over its terrain realisations and speeds).
+    /// runs of each group (by default each design, over its terrain realisations and speeds);
+    /// for the exposure hours, worst is the least and p95 the 5th percentile.
     Summarize {
         /// Result files of one study.
         #[arg(required = true)]
@@ -183,15 +187,24 @@ enum Command {
         rows: usize,
     },
     /// Ride-limited speed: per design and terrain case, the speed at which the absorbed power
-    /// at the seat reaches the limit, on the study's speed axis (interpolated) or refined by
-    /// bisection over extra runs (CPU engine).
+    /// at the seat reaches the limit (or a day's driving reaches a daily exposure value), on
+    /// the study's speed axis (interpolated) or refined by bisection over extra runs (CPU
+    /// engine).
     RideLimit {
         study: PathBuf,
         #[arg(short, long)]
         output: PathBuf,
-        /// Absorbed-power limit, W (the US Army ride limit is 6 W).
-        #[arg(long, default_value_t = hydrogas::analysis::ride_limit::ABSORBED_POWER_LIMIT_W)]
-        limit_w: f64,
+        /// What the speed reaches: the absorbed-power limit (NRMM), or a daily exposure value
+        /// of Directive 2002/44/EC for a day of --day-h hours (A(8) or VDV, action or limit).
+        #[arg(long, value_enum, default_value_t = hydrogas::analysis::ride_limit::Criterion::AbsorbedPower)]
+        criterion: hydrogas::analysis::ride_limit::Criterion,
+        /// Absorbed-power limit, W (the US Army ride limit is 6 W; absorbed-power only).
+        #[arg(long)]
+        limit_w: Option<f64>,
+        /// Hours of driving a day for the exposure criteria (e.g. 4: the speed at which a 4 h
+        /// day reaches the value).
+        #[arg(long)]
+        day_h: Option<f64>,
         #[arg(long, value_enum, default_value_t = hydrogas::analysis::ride_limit::Method::Bisect)]
         method: hydrogas::analysis::ride_limit::Method,
         /// Width of the bisection's final bracket, km/h.
@@ -260,6 +273,28 @@ enum PlotKind {
         by: Option<String>,
         #[arg(long = "where")]
         filter: Option<String>,
+        /// Output SVG file.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// The seat's 1/3-octave spectra of chosen runs over the exposure boundaries they were
+    /// judged against (the paper's Fig. 10); needs results of a study with `[exposure] bands`.
+    Exposure {
+        #[arg(required = true)]
+        datasets: Vec<PathBuf>,
+        /// Run ids to draw, comma-separated (or every run --where keeps, at most 11).
+        #[arg(long, value_delimiter = ',')]
+        runs: Vec<u64>,
+        #[arg(long = "where")]
+        filter: Option<String>,
+        /// A boundary table (CSV or Arrow: frequency_hz, exposure_h, a_rms_mps2) to draw
+        /// instead of the one recorded in the results.
+        #[arg(long)]
+        boundaries: Option<PathBuf>,
+        /// Draw the Wk-weighted band rms instead of the unweighted (the 1985 boundaries are
+        /// for unweighted bands).
+        #[arg(long)]
+        weighted: bool,
         /// Output SVG file.
         #[arg(short, long)]
         output: PathBuf,
@@ -376,7 +411,8 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             steps,
             threads,
             cpu_only,
-        } => bench::bench(&sizes, steps, threads, cpu_only),
+            bands,
+        } => bench::bench(&sizes, steps, threads, cpu_only, bands),
         Command::Pareto {
             datasets,
             minimize,
@@ -412,6 +448,24 @@ pub fn dispatch(cli: Cli) -> Result<()> {
                     output,
                 },
         } => plot::sweep(&datasets, &x, &y, by.as_deref(), filter.as_deref(), &output),
+        Command::Plot {
+            kind:
+                PlotKind::Exposure {
+                    datasets,
+                    runs,
+                    filter,
+                    boundaries,
+                    weighted,
+                    output,
+                },
+        } => plot::exposure(
+            &datasets,
+            &runs,
+            filter.as_deref(),
+            boundaries.as_deref(),
+            weighted,
+            &output,
+        ),
         Command::Summarize {
             datasets,
             by,
@@ -422,7 +476,9 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::RideLimit {
             study,
             output,
+            criterion,
             limit_w,
+            day_h,
             method,
             tolerance_kmh,
             precision,
@@ -430,7 +486,9 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         } => ride_limit::ride_limit(
             &study,
             &output,
+            criterion,
             limit_w,
+            day_h,
             method,
             tolerance_kmh,
             precision,

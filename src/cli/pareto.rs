@@ -6,7 +6,7 @@ use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 use hydrogas::analysis::filter::Expr;
 use hydrogas::analysis::pareto::{analyse, minimisation_values, Analysis, FrontSummary, Objective};
-use hydrogas::analysis::summary::{cell, group_rows, is_factor, is_metric, summarize};
+use hydrogas::analysis::summary::{cell, group_rows, is_factor, is_metric, summarize_as};
 use hydrogas::error::{Error, Result};
 use hydrogas::output::file::ResultFile;
 use hydrogas::output::target::Outputs;
@@ -219,7 +219,8 @@ fn robust_table(
             "argument `--robust`: the dataset has no `design_id` column to aggregate by".into(),
         ));
     }
-    let summary = summarize(&negated, &keys)?;
+    // After the negation every objective is a cost, whatever its column's own sense.
+    let summary = summarize_as(&negated, &keys, |_| false)?;
     let mut cols: Vec<ArrayRef> = summary.columns().to_vec();
     let schema = summary.schema();
     for o in objectives.iter().filter(|o| o.maximize) {

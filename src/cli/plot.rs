@@ -1,5 +1,6 @@
 //! `hydrogas plot sweep`: a metric against a varied parameter, one curve per value of a column
-//! (the paper's Figs. 8 and 9: rms acceleration and working space against Csky per speed).
+//! (the paper's Figs. 8 and 9: rms acceleration and working space against Csky per speed);
+//! `hydrogas plot exposure`: seat spectra over exposure boundaries (its Fig. 10).
 
 use arrow::record_batch::RecordBatch;
 use hydrogas::analysis::filter::Expr;
@@ -118,4 +119,173 @@ pub(super) fn sweep_svg(
         .collect();
     let svg = line_chart(&format!("{y} against {x}"), x, y, &series)?;
     Ok((svg, series.len(), curves.iter().map(|c| c.1.len()).sum()))
+}
+
+/// Most runs one exposure chart draws: more spectra than colours are unreadable.
+pub const MAX_EXPOSURE_RUNS: usize = 11;
+
+/// `hydrogas plot exposure`: the seat's 1/3-octave spectra of chosen runs (unweighted, or
+/// `Wk`-weighted with `weighted`) over the exposure boundaries the runs were judged against
+/// (recorded in the results) or those of `boundaries` (the paper's Fig. 10).
+pub fn exposure(
+    datasets: &[PathBuf],
+    runs: &[u64],
+    filter: Option<&str>,
+    boundaries: Option<&Path>,
+    weighted: bool,
+    output: &Path,
+) -> Result<()> {
+    use arrow::array::{Array, AsArray};
+    use arrow::datatypes::{Float64Type, UInt64Type};
+    use hydrogas::metrics::bands::{band_centre_hz, BANDS};
+    use hydrogas::metrics::boundaries::BoundaryTable;
+    use hydrogas::output::arrow::{BAND_COLUMNS, BOUNDARIES_KEY};
+    let cli = |m: String| Error::Input {
+        file: "command line".into(),
+        message: m,
+    };
+    let mut inputs = datasets.to_vec();
+    inputs.extend(boundaries.map(Path::to_path_buf));
+    let target = Outputs::new(&inputs).file(output, "argument `-o`")?;
+    let filter = filter
+        .map(Expr::parse)
+        .transpose()
+        .map_err(|m| cli(format!("argument `--where`: {m}")))?;
+    if runs.is_empty() && filter.is_none() {
+        return Err(cli(
+            "expected the runs to draw: `--runs 3,17` (run ids) or `--where EXPR`".into(),
+        ));
+    }
+    let column = BAND_COLUMNS[usize::from(weighted)];
+    let mut needed: Vec<String> = ["run_id", "status", "speed_kmh", "variant", column]
+        .map(str::to_string)
+        .into();
+    needed.extend(filter.iter().flat_map(|f| f.columns()));
+    let (table, _) = super::read_results(datasets, |n| needed.iter().any(|c| c == n))?;
+    if table.column_by_name(column).is_none() {
+        return Err(cli(format!(
+            "the results have no `{column}` column: run the study with `[exposure] bands = true`"
+        )));
+    }
+    let recorded = table.schema().metadata().get(BOUNDARIES_KEY).cloned();
+    let table_of = match (boundaries, recorded) {
+        (Some(path), _) => Some(BoundaryTable::read(path, "argument `--boundaries`")?.0),
+        (None, Some(json)) => Some(serde_json::from_str::<BoundaryTable>(&json).map_err(|e| {
+            cli(format!(
+                "the results' metadata `{BOUNDARIES_KEY}`: expected a boundary table: {e}"
+            ))
+        })?),
+        (None, None) => None,
+    };
+    let table = match &filter {
+        None => table,
+        Some(f) => f
+            .apply(&table)
+            .map_err(|m| cli(format!("argument `--where`: {m}")))?,
+    };
+    let bands = table.column_by_name(column).expect("checked").clone();
+    let ids = table
+        .column_by_name("run_id")
+        .expect("kept")
+        .as_primitive::<UInt64Type>()
+        .clone();
+    let rows: Vec<usize> = if runs.is_empty() {
+        (0..table.num_rows()).collect()
+    } else {
+        let mut rows = Vec::new();
+        for &id in runs {
+            let row = (0..table.num_rows())
+                .find(|&i| ids.value(i) == id)
+                .ok_or_else(|| {
+                    cli(format!(
+                        "argument `--runs`: run {id} is not among the results{}",
+                        if filter.is_some() {
+                            " that --where keeps"
+                        } else {
+                            ""
+                        }
+                    ))
+                })?;
+            rows.push(row);
+        }
+        rows
+    };
+    if rows.is_empty() {
+        return Err(cli("argument `--where`: no run matches".into()));
+    }
+    if rows.len() > MAX_EXPOSURE_RUNS {
+        return Err(cli(format!(
+            "{} runs selected; expected at most {MAX_EXPOSURE_RUNS} spectra on one chart (narrow --where or give --runs)",
+            rows.len()
+        )));
+    }
+    let lists = bands.as_fixed_size_list();
+    let speed = table.column_by_name("speed_kmh").cloned();
+    let variant = table.column_by_name("variant").cloned();
+    let mut curves: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for &i in &rows {
+        if lists.is_null(i) {
+            return Err(cli(format!(
+                "run {} has no spectrum (its status is not ok)",
+                ids.value(i)
+            )));
+        }
+        let values = lists.value(i);
+        let values = values.as_primitive::<Float64Type>();
+        let mut label = format!("run {}", ids.value(i));
+        if let Some(v) = &variant {
+            label.push_str(&format!(", {}", cell(v, i)));
+        }
+        if let Some(s) = &speed {
+            label.push_str(&format!(", {} km/h", cell(s, i)));
+        }
+        let points = (0..BANDS)
+            .map(|k| (band_centre_hz(k), values.value(k)))
+            .collect();
+        curves.push((label, points));
+    }
+    let boundary_curves: Vec<(String, Vec<(f64, f64)>)> = table_of
+        .iter()
+        .flat_map(|t| &t.curves)
+        .map(|c| {
+            (
+                format!("{} h", hydrogas::text::number(c.exposure_h)),
+                c.frequency_hz
+                    .iter()
+                    .copied()
+                    .zip(c.a_rms_mps2.iter().copied())
+                    .collect(),
+            )
+        })
+        .collect();
+    fn as_series(c: &[(String, Vec<(f64, f64)>)]) -> Vec<Series<'_>> {
+        c.iter()
+            .map(|(name, points)| Series { name, points })
+            .collect()
+    }
+    let title = if table_of.is_some() {
+        "Seat 1/3-octave spectra over the exposure boundaries (ISO 2631:1985 view)"
+    } else {
+        "Seat 1/3-octave spectra"
+    };
+    let y_label = if weighted {
+        "Wk-weighted band rms acceleration, m/s²"
+    } else {
+        "band rms acceleration, m/s²"
+    };
+    let svg = hydrogas::plot::spectrum_chart(
+        title,
+        "1/3-octave band centre frequency, Hz",
+        y_label,
+        &as_series(&curves),
+        &as_series(&boundary_curves),
+    )?;
+    write_svg(&target, &svg)?;
+    println!(
+        "plot       {} ({} spectra, {} boundary curves)",
+        target.path().display(),
+        curves.len(),
+        boundary_curves.len()
+    );
+    Ok(())
 }

@@ -1,13 +1,16 @@
-//! `hydrogas ride-limit`: the speed at which each design reaches the absorbed-power limit on
-//! each terrain case.
+//! `hydrogas ride-limit`: the speed at which each design reaches the absorbed-power limit, or a
+//! day's driving a daily exposure value, on each terrain case.
 
 use super::thread_pool;
 use arrow::array::{ArrayRef, Float64Array, StringArray, UInt32Array, UInt64Array};
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
-use hydrogas::analysis::ride_limit::{ride_limits, Method, RideLimit};
+use hydrogas::analysis::ride_limit::{
+    ride_limits, Criterion, Method, RideLimit, Target, ABSORBED_POWER_LIMIT_W,
+};
 use hydrogas::engine::Precision;
 use hydrogas::error::{Error, Result};
+use hydrogas::metrics::exposure::REFERENCE_DAY_H;
 use hydrogas::output::arrow::axis_column;
 use hydrogas::output::file::ResultFile;
 use hydrogas::output::target::Outputs;
@@ -23,7 +26,9 @@ use std::time::Instant;
 pub fn ride_limit(
     study_path: &Path,
     output: &Path,
-    limit_w: f64,
+    criterion: Criterion,
+    limit_w: Option<f64>,
+    day_h: Option<f64>,
     method: Method,
     tolerance_kmh: f64,
     precision: Precision,
@@ -33,11 +38,34 @@ pub fn ride_limit(
         file: "command line".into(),
         message: m,
     };
+    let power = criterion == Criterion::AbsorbedPower;
+    if power && day_h.is_some() {
+        return Err(cli(
+            "argument `--day-h`: the hours of a day belong to the exposure criteria (--criterion a8-action, a8-limit, vdv-action or vdv-limit), not to absorbed power".into(),
+        ));
+    }
+    if !power && limit_w.is_some() {
+        return Err(cli(
+            "argument `--limit-w`: the absorbed-power limit belongs to --criterion absorbed-power; an exposure criterion's value is the Directive's".into(),
+        ));
+    }
+    let limit_w = limit_w.unwrap_or(ABSORBED_POWER_LIMIT_W);
+    let day_h = day_h.unwrap_or(REFERENCE_DAY_H);
     if !(limit_w > 0.0 && limit_w.is_finite()) {
         return Err(cli(format!(
             "argument `--limit-w`: expected a positive power in W, got {limit_w}"
         )));
     }
+    if !(day_h > 0.0 && day_h <= 24.0) {
+        return Err(cli(format!(
+            "argument `--day-h`: expected hours of driving in a day, above 0 and at most 24, got {day_h}"
+        )));
+    }
+    let goal = Target {
+        criterion,
+        limit_w,
+        day_h,
+    };
     if !(tolerance_kmh > 0.0 && tolerance_kmh.is_finite()) {
         return Err(cli(format!(
             "argument `--tolerance-kmh`: expected a positive speed in km/h, got {tolerance_kmh}"
@@ -54,11 +82,11 @@ pub fn ride_limit(
     let pool = thread_pool(threads)?;
     let start = Instant::now();
     let limits = pool.install(|| match precision {
-        Precision::F32 => ride_limits::<f32>(&plan, limit_w, method, tolerance_kmh),
-        Precision::F64 => ride_limits::<f64>(&plan, limit_w, method, tolerance_kmh),
+        Precision::F32 => ride_limits::<f32>(&plan, &goal, method, tolerance_kmh),
+        Precision::F64 => ride_limits::<f64>(&plan, &goal, method, tolerance_kmh),
     });
     let wall_s = start.elapsed().as_secs_f64();
-    let batch = table(&plan, &limits, limit_w, method, precision)?;
+    let batch = table(&plan, &limits, &goal, method, precision)?;
     let mut f = ResultFile::create(&target, &batch.schema())?;
     f.write(&batch)?;
     f.finish()?;
@@ -85,15 +113,13 @@ pub fn ride_limit(
     }
     let runs: u64 = limits.iter().map(|l| l.runs as u64).sum();
     eprintln!(
-        "{}: {} ride-limited speeds at {limit_w} W ({}, {}) from {runs} runs in {wall_s:.2} s -> {}",
+        "{}: {} ride-limited speeds at {} ({}, {}) from {runs} runs in {wall_s:.2} s -> {}",
         terminal_safe(&plan.study.info.name),
         limits.len(),
+        goal.label(),
         match method {
             Method::Interpolate => "interpolated on the speed axis".to_string(),
-            Method::Bisect => format!(
-                "bisected to {} km/h",
-                hydrogas::text::number(tolerance_kmh)
-            ),
+            Method::Bisect => format!("bisected to {} km/h", hydrogas::text::number(tolerance_kmh)),
         },
         precision.as_str(),
         output.display()
@@ -104,7 +130,7 @@ pub fn ride_limit(
 fn table(
     plan: &Plan,
     limits: &[RideLimit],
-    limit_w: f64,
+    goal: &Target,
     method: Method,
     precision: Precision,
 ) -> Result<RecordBatch> {
@@ -166,7 +192,12 @@ fn table(
     )));
     let metadata = HashMap::from([
         ("hydrogas.study".to_string(), plan.study.text.clone()),
-        ("hydrogas.limit_w".to_string(), limit_w.to_string()),
+        ("hydrogas.ride_limit_target".to_string(), goal.label()),
+        (
+            "hydrogas.ride_limit_threshold".to_string(),
+            goal.threshold().to_string(),
+        ),
+        ("hydrogas.day_h".to_string(), goal.day_h.to_string()),
         (
             "hydrogas.method".to_string(),
             match method {

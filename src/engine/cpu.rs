@@ -2,6 +2,7 @@
 //! and results are collected in run order, so output is identical for any thread count.
 
 use super::{RunResult, Status};
+use crate::metrics::bands::{BandFilters, BandState, SeatBands};
 use crate::metrics::Metrics;
 use crate::model::in_plane::{
     in_plane_advance, in_plane_finish, in_plane_initial_state, InPlaneMetrics, InPlaneParams,
@@ -15,7 +16,9 @@ use crate::study::plan::{DesignState, Plan};
 use crate::study::spec::ModelKind;
 use crate::terrain::Profile;
 use rayon::prelude::*;
+use std::collections::HashMap;
 use std::ops::Range;
+use std::sync::Arc;
 
 /// A plan made ready for one precision: run parameters per design, profiles per terrain case
 /// (bridged by the track for the in-plane model).
@@ -23,6 +26,8 @@ pub struct Prepared<R> {
     designs: Vec<Option<QuarterCarParams<R>>>,
     in_plane: Vec<Option<InPlaneParams<R>>>,
     profiles: Vec<Profile<R>>,
+    /// The seat's 1/3-octave filters per ready design, when the study asks for bands.
+    bands: Vec<Option<Arc<BandFilters<R>>>>,
 }
 
 impl<R: Scalar> Prepared<R> {
@@ -61,11 +66,38 @@ impl<R: Scalar> Prepared<R> {
                 }
             })
             .collect();
+        // The filters depend on the step alone: one set per distinct step, shared.
+        let mut by_step: HashMap<u64, Arc<BandFilters<R>>> = HashMap::new();
+        let bands = if plan.study.exposure.bands_on() {
+            plan.designs
+                .iter()
+                .map(|d| match &d.state {
+                    DesignState::Ready(model, _) => {
+                        let dt_s = model.simulation.dt_s;
+                        let f = by_step
+                            .entry(dt_s.to_bits())
+                            .or_insert_with(|| Arc::new(BandFilters::new(dt_s)));
+                        Some(f.clone())
+                    }
+                    _ => None,
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         Prepared {
             designs,
             in_plane: in_plane_designs,
             profiles,
+            bands,
         }
+    }
+
+    /// The 1/3-octave filters of a ready design (None when the study has no bands).
+    pub fn band_filters(&self, design_id: u64) -> Option<&BandFilters<R>> {
+        self.bands
+            .get(design_id as usize)
+            .and_then(|b| b.as_deref())
     }
 
     /// Quarter-car run parameters of a ready design.
@@ -92,7 +124,7 @@ pub fn run_result(
     steps: u32,
 ) -> RunResult {
     let (status, metrics, steps) = match finished {
-        Some((RunEnd::Ok, metrics)) => (Status::Ok, Some(metrics), steps),
+        Some((RunEnd::Ok, metrics)) => (Status::Ok, Some(plan.close_bands(metrics)), steps),
         Some((RunEnd::Diverged(step), _)) => (Status::Diverged, None, step),
         None => match plan.designs[design_id as usize].state {
             DesignState::Invalid(_) => (Status::Invalid, None, 0),
@@ -108,11 +140,11 @@ pub fn run_result(
 }
 
 /// The row of an in-plane run: its summary metrics and its per-station detail.
-pub fn in_plane_result(end: RunEnd, m: InPlaneMetrics, steps: u32) -> RunResult {
+pub fn in_plane_result(plan: &Plan, end: RunEnd, m: InPlaneMetrics, steps: u32) -> RunResult {
     match end {
         RunEnd::Ok => RunResult {
             status: Status::Ok,
-            metrics: Some(m.summary()),
+            metrics: Some(plan.close_bands(m.summary())),
             steps,
             in_plane: Some(Box::new(m)),
         },
@@ -178,6 +210,8 @@ pub struct RunSetup<'a, R: Scalar> {
     pub dt_s: R,
     pub steps: u32,
     pub metrics_from_step: u32,
+    /// The design's 1/3-octave filters, when the study asks for bands.
+    pub bands: Option<&'a BandFilters<R>>,
 }
 
 /// The setup of design `design_id` (None unless it is ready) over terrain case `terrain_id`
@@ -203,6 +237,7 @@ pub fn run_setup<'a, R: Scalar>(
         dt_s: R::from_f64(model.simulation.dt_s),
         steps: plan.steps(model, terrain, speed_kmh),
         metrics_from_step: (model.simulation.metrics_from_s / model.simulation.dt_s).ceil() as u32,
+        bands: prepared.band_filters(design_id),
     })
 }
 
@@ -237,6 +272,7 @@ pub fn run_at_speed_until<R: Scalar>(
     ) {
         (Some(p), _) => {
             let mut run = quarter_car_initial_state(p);
+            let mut band_state = BandState::default();
             let done = advance_until(s.steps, stop, |steps| {
                 quarter_car_advance(
                     p,
@@ -246,20 +282,22 @@ pub fn run_at_speed_until<R: Scalar>(
                     steps,
                     s.steps,
                     s.metrics_from_step,
+                    s.bands.map(|filters| SeatBands {
+                        filters,
+                        state: &mut band_state,
+                    }),
                     |_, _, _, _| {},
                 )
             });
             done.then(|| {
-                run_result(
-                    plan,
-                    design_id,
-                    Some(quarter_car_finish(p, &run, 0)),
-                    s.steps,
-                )
+                let (end, mut m) = quarter_car_finish(p, &run, 0);
+                m.bands = s.bands.map(|_| band_state.finish(0));
+                run_result(plan, design_id, Some((end, m)), s.steps)
             })
         }
         (None, Some(p)) => {
             let mut run = in_plane_initial_state(p);
+            let mut band_state = BandState::default();
             let done = advance_until(s.steps, stop, |steps| {
                 in_plane_advance(
                     p,
@@ -268,12 +306,17 @@ pub fn run_at_speed_until<R: Scalar>(
                     &mut run,
                     steps.end,
                     s.metrics_from_step,
+                    s.bands.map(|filters| SeatBands {
+                        filters,
+                        state: &mut band_state,
+                    }),
                     |_, _, _| {},
                 )
             });
             done.then(|| {
-                let (end, m) = in_plane_finish(p, &run);
-                in_plane_result(end, m, s.steps)
+                let (end, mut m) = in_plane_finish(p, &run);
+                m.bands = s.bands.map(|_| band_state.finish(0));
+                in_plane_result(plan, end, m, s.steps)
             })
         }
         (None, None) => Some(run_result(plan, design_id, None, 0)),

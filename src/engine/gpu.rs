@@ -5,6 +5,7 @@
 
 use super::cpu::{in_plane_result, run_result, Prepared};
 use super::RunResult;
+use crate::metrics::bands::{BandFilters, BandMetrics, BandState};
 use crate::model::in_plane::{
     in_plane_finish, in_plane_initial_state, InPlaneParams, InPlaneRunState,
 };
@@ -14,7 +15,7 @@ use crate::model::quarter_car::{
 use crate::study::plan::{DesignState, Plan};
 use crate::study::spec::ModelKind;
 use std::ops::Range;
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 use wgpu::util::DeviceExt;
 
 /// Invocations per workgroup (`@workgroup_size` of `quarter_car_main.wgsl`).
@@ -25,6 +26,12 @@ pub const RUN_STEPS_PER_DISPATCH: u64 = 1 << 24;
 /// The most quarter-car steps one invocation takes per dispatch: lavapipe was seen to end an
 /// invocation early, without an error, after about 4300 (an in-plane run of 610 steps).
 pub const MAX_STEPS_PER_INVOCATION: u64 = 2048;
+
+/// Work of the seat's 1/3-octave bands in one step, in quarter-car steps: 120 filter sections
+/// cost about one more quarter-car step on the CPU engine, but some ten on lavapipe, whose
+/// compiler spills the 1.3 KB of band states (`hydrogas bench --bands`); priced at the larger,
+/// so that no invocation of a dispatch runs long.
+pub const BANDS_STEP_COST: u64 = 10;
 
 /// Why the GPU engine could not do its work.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -149,11 +156,13 @@ trait GpuModel {
     type State: bytemuck::Pod;
     fn params(prepared: &Prepared<f32>, design_id: u64) -> Option<&Self::Params>;
     fn initial(p: &Self::Params) -> Self::State;
+    /// The row of a finished state, with its bands' rms when the study asks for bands.
     fn result(
         plan: &Plan,
         design_id: u64,
         p: Option<&Self::Params>,
         state: &Self::State,
+        bands: Option<BandMetrics>,
         steps: u32,
     ) -> RunResult;
     /// (next step, diverged) of a state.
@@ -179,14 +188,15 @@ impl GpuModel for QuarterCarGpu {
         design_id: u64,
         p: Option<&Self::Params>,
         state: &Self::State,
+        bands: Option<BandMetrics>,
         steps: u32,
     ) -> RunResult {
-        run_result(
-            plan,
-            design_id,
-            p.map(|p| quarter_car_finish(p, state, 0)),
-            steps,
-        )
+        let finished = p.map(|p| {
+            let (end, mut m) = quarter_car_finish(p, state, 0);
+            m.bands = bands;
+            (end, m)
+        });
+        run_result(plan, design_id, finished, steps)
     }
     fn progress(state: &Self::State) -> (u32, bool) {
         (state.step, state.diverged != 0)
@@ -210,12 +220,14 @@ impl GpuModel for InPlaneGpu {
         design_id: u64,
         p: Option<&Self::Params>,
         state: &Self::State,
+        bands: Option<BandMetrics>,
         steps: u32,
     ) -> RunResult {
         match p {
             Some(p) => {
-                let (end, m) = in_plane_finish(p, state);
-                in_plane_result(end, m, steps)
+                let (end, mut m) = in_plane_finish(p, state);
+                m.bands = bands;
+                in_plane_result(plan, end, m, steps)
             }
             None => run_result(plan, design_id, None, 0),
         }
@@ -235,7 +247,11 @@ pub struct GpuEngine {
     queue: wgpu::Queue,
     quarter_car: wgpu::ComputePipeline,
     in_plane: wgpu::ComputePipeline,
+    /// The pipelines with `SEAT_BANDS`, compiled when a study first asks for bands.
+    quarter_car_bands: OnceLock<wgpu::ComputePipeline>,
+    in_plane_bands: OnceLock<wgpu::ComputePipeline>,
     layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
     limits: wgpu::Limits,
     failure: Arc<Mutex<Option<GpuError>>>,
     batch_limit: Option<u64>,
@@ -259,6 +275,32 @@ fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
         },
         count: None,
     }
+}
+
+/// A compute pipeline of `source` with the override `SEAT_BANDS` set to `bands`.
+fn compile(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    label: &str,
+    source: &str,
+    bands: bool,
+) -> wgpu::ComputePipeline {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let constants = [("SEAT_BANDS", if bands { 1.0 } else { 0.0 })];
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: wgpu::PipelineCompilationOptions {
+            constants: &constants,
+            ..Default::default()
+        },
+        cache: None,
+    })
 }
 
 impl GpuEngine {
@@ -329,6 +371,8 @@ impl GpuEngine {
                 storage_entry(2, true),
                 storage_entry(3, false),
                 uniform,
+                storage_entry(5, true),
+                storage_entry(6, false),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -336,29 +380,30 @@ impl GpuEngine {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = |label: &str, source: String| {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(label),
-                source: wgpu::ShaderSource::Wgsl(source.into()),
-            });
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(label),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
-        let quarter_car = pipeline("quarter_car", super::shaders::quarter_car_shader());
-        let in_plane = pipeline("in_plane", super::shaders::in_plane_shader());
+        let quarter_car = compile(
+            &device,
+            &pipeline_layout,
+            "quarter_car",
+            &super::shaders::quarter_car_shader(),
+            false,
+        );
+        let in_plane = compile(
+            &device,
+            &pipeline_layout,
+            "in_plane",
+            &super::shaders::in_plane_shader(),
+            false,
+        );
         let engine = GpuEngine {
             adapter: summary,
             device,
             queue,
             quarter_car,
             in_plane,
+            quarter_car_bands: OnceLock::new(),
+            in_plane_bands: OnceLock::new(),
             layout,
+            pipeline_layout,
             limits,
             failure,
             batch_limit: None,
@@ -414,14 +459,49 @@ impl GpuEngine {
         runs: Range<u64>,
         stop: &dyn Fn() -> bool,
     ) -> Result<Vec<RunResult>, GpuError> {
+        let bands = plan.study.exposure.bands_on();
         match plan.model() {
             ModelKind::QuarterCar => {
-                self.run_model::<QuarterCarGpu>(&self.quarter_car, plan, prepared, runs, stop)
+                let pipeline = self.pipeline(
+                    bands,
+                    &self.quarter_car,
+                    &self.quarter_car_bands,
+                    "quarter_car_bands",
+                    super::shaders::quarter_car_shader,
+                )?;
+                self.run_model::<QuarterCarGpu>(&pipeline, plan, prepared, runs, stop)
             }
             ModelKind::InPlane => {
-                self.run_model::<InPlaneGpu>(&self.in_plane, plan, prepared, runs, stop)
+                let pipeline = self.pipeline(
+                    bands,
+                    &self.in_plane,
+                    &self.in_plane_bands,
+                    "in_plane_bands",
+                    super::shaders::in_plane_shader,
+                )?;
+                self.run_model::<InPlaneGpu>(&pipeline, plan, prepared, runs, stop)
             }
         }
+    }
+
+    /// `plain`, or with `bands` the pipeline of `source` with `SEAT_BANDS` set, compiled into
+    /// `slot` the first time it is asked for.
+    fn pipeline(
+        &self,
+        bands: bool,
+        plain: &wgpu::ComputePipeline,
+        slot: &OnceLock<wgpu::ComputePipeline>,
+        label: &str,
+        source: fn() -> String,
+    ) -> Result<wgpu::ComputePipeline, GpuError> {
+        if !bands {
+            return Ok(plain.clone());
+        }
+        let p = slot
+            .get_or_init(|| compile(&self.device, &self.pipeline_layout, label, &source(), true))
+            .clone();
+        self.check()?;
+        Ok(p)
     }
 
     fn run_model<M: GpuModel>(
@@ -440,7 +520,13 @@ impl GpuEngine {
                 self.limits.max_storage_buffer_binding_size
             )));
         }
-        let batch = self.max_batch_runs_for(std::mem::size_of::<M::State>() as u64);
+        let band_bytes = if plan.study.exposure.bands_on() {
+            std::mem::size_of::<BandState<f32>>()
+        } else {
+            0
+        };
+        // Each of the two per-run buffers must fit one storage binding.
+        let batch = self.max_batch_runs_for(std::mem::size_of::<M::State>().max(band_bytes) as u64);
         let mut out = Vec::with_capacity((runs.end - runs.start) as usize);
         let mut first = runs.start;
         while first < runs.end {
@@ -470,6 +556,23 @@ impl GpuEngine {
                     .unwrap_or_else(bytemuck::Zeroable::zeroed)
             })
             .collect();
+        // The band buffers: one filter set per design and one state per run, or one-element
+        // placeholders when the study has no bands (the pipeline never reads them then).
+        let bands = plan.study.exposure.bands_on();
+        let band_filters: Vec<BandFilters<f32>> = if bands {
+            (first_design..=last_design)
+                .map(|d| {
+                    prepared
+                        .band_filters(d)
+                        .copied()
+                        .unwrap_or_else(bytemuck::Zeroable::zeroed)
+                })
+                .collect()
+        } else {
+            vec![bytemuck::Zeroable::zeroed()]
+        };
+        let band_states: Vec<BandState<f32>> =
+            vec![BandState::default(); if bands { n } else { 1 }];
         let mut specs = Vec::with_capacity(n);
         let mut states = Vec::with_capacity(n);
         let mut max_steps = 0u32;
@@ -534,9 +637,23 @@ impl GpuEngine {
             states_bytes,
             wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
         );
+        let band_filters_buf = buffer(
+            "band_filters",
+            bytemuck::cast_slice(&band_filters),
+            wgpu::BufferUsages::STORAGE,
+        );
+        let band_bytes: &[u8] = bytemuck::cast_slice(&band_states);
+        let band_states_buf = buffer(
+            "band_states",
+            band_bytes,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        );
+        // The run states, then (with bands) the band states, read back together.
+        let readback_bytes =
+            states_bytes.len() as u64 + if bands { band_bytes.len() as u64 } else { 0 };
         let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
-            size: states_bytes.len() as u64,
+            size: readback_bytes,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -547,7 +664,7 @@ impl GpuEngine {
         } else {
             (per_dim, groups.div_ceil(per_dim))
         };
-        let cost = M::step_cost(plan);
+        let cost = M::step_cost(plan) + if bands { BANDS_STEP_COST } else { 0 };
         let chunk_steps = (RUN_STEPS_PER_DISPATCH / (n as u64 * cost))
             .clamp(1, (MAX_STEPS_PER_INVOCATION / cost).max(1)) as u32;
         let chunk = Chunk {
@@ -573,6 +690,8 @@ impl GpuEngine {
                 entry(2, &bank_buf),
                 entry(3, &states_buf),
                 entry(4, &chunk_buf),
+                entry(5, &band_filters_buf),
+                entry(6, &band_states_buf),
             ],
         });
         for _ in 0..max_steps.div_ceil(chunk_steps) {
@@ -594,6 +713,15 @@ impl GpuEngine {
         }
         let mut encoder = self.device.create_command_encoder(&Default::default());
         encoder.copy_buffer_to_buffer(&states_buf, 0, &readback, 0, states_bytes.len() as u64);
+        if bands {
+            encoder.copy_buffer_to_buffer(
+                &band_states_buf,
+                0,
+                &readback,
+                states_bytes.len() as u64,
+                band_bytes.len() as u64,
+            );
+        }
         self.queue.submit([encoder.finish()]);
         let mapped: Arc<Mutex<Option<Result<(), wgpu::BufferAsyncError>>>> =
             Arc::new(Mutex::new(None));
@@ -617,7 +745,9 @@ impl GpuEngine {
         let view = readback
             .get_mapped_range(..)
             .map_err(|e| GpuError::Other(e.to_string()))?;
-        let finals: &[M::State] = bytemuck::cast_slice(&view);
+        let (finals, band_finals) = view.split_at(states_bytes.len());
+        let finals: &[M::State] = bytemuck::cast_slice(finals);
+        let band_finals: &[BandState<f32>] = bytemuck::cast_slice(band_finals);
         // A run that neither reached its end nor diverged was cut short by the device: an error,
         // never a silently shortened run.
         if let Some((i, (step, spec))) = finals
@@ -636,13 +766,15 @@ impl GpuEngine {
         }
         let results = runs
             .zip(finals.iter().zip(&specs))
-            .map(|(id, (state, spec))| {
+            .enumerate()
+            .map(|(i, (id, (state, spec)))| {
                 let design_id = plan.run_index(id).design_id;
                 M::result(
                     plan,
                     design_id,
                     M::params(prepared, design_id),
                     state,
+                    band_finals.get(i).map(|b| b.finish(0)),
                     spec.steps,
                 )
             })

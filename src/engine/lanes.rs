@@ -5,6 +5,7 @@
 
 use super::cpu::{advance_until, never, run_result, Prepared, Stop};
 use super::RunResult;
+use crate::metrics::bands::{BandFilters, BandState, SeatBands};
 use crate::metrics::comfort::{ComfortFilters, OnePole, Svf};
 use crate::model::control::ControlParams;
 use crate::model::hsu::HsuParams;
@@ -143,6 +144,15 @@ pub fn gather_comfort(p: &[&ComfortFilters<f32>; LANES]) -> ComfortFilters<F32x8
 }
 
 /// A ready run, as the lane engine needs it.
+/// Eight designs' band filters, lane by lane.
+pub fn gather_bands(p: &[&BandFilters<f32>; LANES]) -> BandFilters<F32x8> {
+    BandFilters {
+        sections: std::array::from_fn(|k| {
+            std::array::from_fn(|j| gather_svf(&p.map(|q| &q.sections[k][j])))
+        }),
+    }
+}
+
 struct Job<'a> {
     /// Index into the batch's results.
     slot: usize,
@@ -152,6 +162,7 @@ struct Job<'a> {
     dt_s: f32,
     steps: u32,
     metrics_from_step: u32,
+    bands: Option<&'a BandFilters<f32>>,
 }
 
 /// The discrete settings lanes must share, and the run length (grouping equal lengths keeps
@@ -189,6 +200,13 @@ fn run_group(plan: &Plan, jobs: &[&Job], stop: Stop) -> Option<Vec<(usize, RunRe
     let metrics_from = U32x8(std::array::from_fn(|i| lane(i).metrics_from_step));
     let until = step_end.0.iter().copied().max().unwrap_or(0);
     let mut run = quarter_car_initial_state(&p);
+    // A plan's runs all have bands or none.
+    let bands: Option<BandFilters<F32x8>> = jobs[0].bands.map(|_| {
+        let filters: [&BandFilters<f32>; LANES] =
+            std::array::from_fn(|i| lane(i).bands.expect("every run of the plan has bands"));
+        gather_bands(&filters)
+    });
+    let mut band_state = BandState::default();
     let done = advance_until(until, stop, |steps| {
         quarter_car_advance(
             &p,
@@ -198,6 +216,10 @@ fn run_group(plan: &Plan, jobs: &[&Job], stop: Stop) -> Option<Vec<(usize, RunRe
             steps,
             step_end,
             metrics_from,
+            bands.as_ref().map(|filters| SeatBands {
+                filters,
+                state: &mut band_state,
+            }),
             |_, _, _, _| {},
         )
     });
@@ -208,14 +230,11 @@ fn run_group(plan: &Plan, jobs: &[&Job], stop: Stop) -> Option<Vec<(usize, RunRe
         .iter()
         .enumerate()
         .map(|(i, j)| {
+            let (end, mut m) = quarter_car_finish(&p, &run, i);
+            m.bands = bands.as_ref().map(|_| band_state.finish(i));
             (
                 j.slot,
-                run_result(
-                    plan,
-                    j.design_id,
-                    Some(quarter_car_finish(&p, &run, i)),
-                    j.steps,
-                ),
+                run_result(plan, j.design_id, Some((end, m)), j.steps),
             )
         })
         .collect();
@@ -291,6 +310,7 @@ pub fn run_range_lanes_until(
                     dt_s: dt_s as f32,
                     steps: plan.steps(model, terrain, speed_kmh),
                     metrics_from_step: (model.simulation.metrics_from_s / dt_s).ceil() as u32,
+                    bands: prepared.band_filters(ix.design_id),
                 });
             }
             _ => results[slot] = Some(run_result(plan, ix.design_id, None, 0)),

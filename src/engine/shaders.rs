@@ -3,13 +3,14 @@
 //! one Rust module function by function.
 
 /// (file name, source) of each shader module, in the order they are concatenated.
-pub const QUARTER_CAR_SOURCES: [(&str, &str); 9] = [
+pub const QUARTER_CAR_SOURCES: [(&str, &str); 10] = [
     ("real.wgsl", include_str!("../../shaders/real.wgsl")),
     ("hsu.wgsl", include_str!("../../shaders/hsu.wgsl")),
     ("control.wgsl", include_str!("../../shaders/control.wgsl")),
     ("terrain.wgsl", include_str!("../../shaders/terrain.wgsl")),
     ("metrics.wgsl", include_str!("../../shaders/metrics.wgsl")),
     ("comfort.wgsl", include_str!("../../shaders/comfort.wgsl")),
+    ("bands.wgsl", include_str!("../../shaders/bands.wgsl")),
     (
         "quarter_car.wgsl",
         include_str!("../../shaders/quarter_car.wgsl"),
@@ -23,7 +24,7 @@ pub const QUARTER_CAR_SOURCES: [(&str, &str); 9] = [
 
 /// The in-plane engine's modules: the quarter-car's (whose unit, controller, metrics and RK4
 /// helpers it shares) with its own model and entry point in place of the quarter-car's entry.
-pub const IN_PLANE_SOURCES: [(&str, &str); 10] = [
+pub const IN_PLANE_SOURCES: [(&str, &str); 11] = [
     QUARTER_CAR_SOURCES[0],
     QUARTER_CAR_SOURCES[1],
     QUARTER_CAR_SOURCES[2],
@@ -32,6 +33,7 @@ pub const IN_PLANE_SOURCES: [(&str, &str); 10] = [
     QUARTER_CAR_SOURCES[5],
     QUARTER_CAR_SOURCES[6],
     QUARTER_CAR_SOURCES[7],
+    QUARTER_CAR_SOURCES[8],
     ("in_plane.wgsl", include_str!("../../shaders/in_plane.wgsl")),
     (
         "in_plane_main.wgsl",

@@ -65,7 +65,12 @@ pub struct OnePole<R> {
 impl Svf<f64> {
     /// Section of corner `f_hz`, quality `q`, output weights (m_h, m_b, m_l), sampled every dt.
     pub fn new(f_hz: f64, q: f64, weights: (f64, f64, f64), dt_s: f64) -> Svf<f64> {
-        let g = (PI * f_hz * dt_s).tan();
+        Svf::with_g((PI * f_hz * dt_s).tan(), q, weights)
+    }
+
+    /// Section of integrator gain `g` (ω T/2 for the plain bilinear transform of an analog
+    /// section designed at pre-warped frequencies, tan(ω T/2) to pre-warp at its own corner).
+    pub fn with_g(g: f64, q: f64, weights: (f64, f64, f64)) -> Svf<f64> {
         let k = 1.0 / q;
         let a1 = 1.0 / (1.0 + g * (g + k));
         Svf {
@@ -79,7 +84,8 @@ impl Svf<f64> {
         }
     }
 
-    fn cast<R: Real>(&self) -> Svf<R> {
+    /// The section in the engine's precision.
+    pub fn cast<R: Real>(&self) -> Svf<R> {
         Svf {
             k: R::from_f64(self.k),
             a1: R::from_f64(self.a1),
@@ -221,20 +227,33 @@ pub struct ComfortMetrics {
     pub absorbed_power_w: f64,
     /// Peak of the 30 Hz low-passed acceleration, g; the NRMM shock limit is 2.5 g.
     pub shock_peak_g: f64,
+    /// Hours a day of this driving that reach the Directive 2002/44/EC action value A(8) =
+    /// 0.5 m/s²: 8 h (0.5/a_w)².
+    pub exposure_action_h: f64,
+    /// Hours a day that reach the limit value A(8) = 1.15 m/s²: 8 h (1.15/a_w)².
+    pub exposure_limit_h: f64,
+    /// Hours a day that reach the action dose value 9.1 m/s^1.75: t (9.1/VDV)⁴.
+    pub exposure_action_vdv_h: f64,
+    /// Hours a day that reach the limit dose value 21 m/s^1.75: t (21/VDV)⁴.
+    pub exposure_limit_vdv_h: f64,
 }
 
 /// Comfort columns, in output order.
-pub const COMFORT_METRICS: [&str; 6] = [
+pub const COMFORT_METRICS: [&str; 10] = [
     "accel_wk_rms_mps2",
     "vdv_mps1_75",
     "mtvv_mps2",
     "crest_factor",
     "absorbed_power_w",
     "shock_peak_g",
+    "exposure_action_h",
+    "exposure_limit_h",
+    "exposure_action_vdv_h",
+    "exposure_limit_vdv_h",
 ];
 
 impl ComfortMetrics {
-    pub fn floats(&self) -> [f64; 6] {
+    pub fn floats(&self) -> [f64; 10] {
         [
             self.accel_wk_rms_mps2,
             self.vdv_mps1_75,
@@ -242,13 +261,18 @@ impl ComfortMetrics {
             self.crest_factor,
             self.absorbed_power_w,
             self.shock_peak_g,
+            self.exposure_action_h,
+            self.exposure_limit_h,
+            self.exposure_action_vdv_h,
+            self.exposure_limit_vdv_h,
         ]
     }
 }
 
 impl<R: Real> ComfortState<R> {
     /// Feeds one step's seat acceleration: the filters advance where `active`, the sums and
-    /// peaks take the sample where `sampled`. Twin of `comfort_sample`.
+    /// peaks take the sample where `sampled`; returns the weighted a_w. Twin of
+    /// `comfort_sample`.
     #[inline(always)]
     pub fn comfort_sample(
         &mut self,
@@ -256,7 +280,7 @@ impl<R: Real> ComfortState<R> {
         accel_mps2: R,
         active: R::Mask,
         sampled: R::Mask,
-    ) {
+    ) -> R {
         let mut aw = accel_mps2;
         for (section, state) in f.wk.iter().zip(self.wk.iter_mut()) {
             aw = svf_tick(section, state, aw, active);
@@ -284,16 +308,25 @@ impl<R: Real> ComfortState<R> {
         );
         self.power.add_where(ap * ap, sampled);
         self.shock_peak = R::select(sampled, self.shock_peak.max(shock.abs()), self.shock_peak);
+        aw
     }
 
-    /// Closes lane `lane` (VDV integrates over time with the filters' step: it is not a mean).
+    /// Closes lane `lane` (VDV integrates over time with the filters' step: it is not a mean),
+    /// with the daily exposure times of Directive 2002/44/EC from a_w, VDV and the sampled time.
     pub fn finish(&self, f: &ComfortFilters<R>, lane: usize) -> ComfortMetrics {
+        use super::exposure::*;
         let dt_s = f.dt_s.lane(lane);
         let n = self.samples.lane(lane).max(1) as f64;
         let rms = (self.aw_sq.value().lane(lane) / n).sqrt();
+        let vdv = (self.aw_4.value().lane(lane) * dt_s).powf(0.25);
+        let sampled_s = n * dt_s;
         ComfortMetrics {
             accel_wk_rms_mps2: rms,
-            vdv_mps1_75: (self.aw_4.value().lane(lane) * dt_s).powf(0.25),
+            vdv_mps1_75: vdv,
+            exposure_action_h: exposure_h_by_a8(rms, A8_ACTION_MPS2),
+            exposure_limit_h: exposure_h_by_a8(rms, A8_LIMIT_MPS2),
+            exposure_action_vdv_h: exposure_h_by_vdv(vdv, sampled_s, VDV_ACTION_MPS1_75),
+            exposure_limit_vdv_h: exposure_h_by_vdv(vdv, sampled_s, VDV_LIMIT_MPS1_75),
             mtvv_mps2: self.running_ms_max.lane(lane).sqrt(),
             crest_factor: if rms > 0.0 {
                 self.aw_peak.lane(lane) / rms

@@ -1,7 +1,10 @@
 //! Per-run metrics (DESIGN §3.7), accumulated once per step while the run integrates, with
 //! compensated sums so f32 results over 10^5 steps keep f32 accuracy.
 
+pub mod bands;
+pub mod boundaries;
 pub mod comfort;
+pub mod exposure;
 
 use crate::real::{Count, KahanSum, Real};
 
@@ -127,6 +130,8 @@ impl<R: Real> Accumulator<R> {
             valve_open_fraction: frac(self.open_samples),
             samples: self.samples.lane(lane),
             comfort: Default::default(),
+            bands: None,
+            boundary: None,
         }
     }
 }
@@ -167,6 +172,10 @@ pub struct Metrics {
     pub samples: u32,
     /// Ride comfort at the seat (quarter-car: the sprung mass); zero for an in-plane station.
     pub comfort: comfort::ComfortMetrics,
+    /// The seat's 1/3-octave rms, when the study asks for bands (`[exposure] bands`).
+    pub bands: Option<bands::BandMetrics>,
+    /// The exposure its worst band permits, when the study gives `[exposure] boundaries`.
+    pub boundary: Option<boundaries::BoundaryExposure>,
 }
 
 /// Metric columns written as Float64, in output order, with their values.

@@ -8,6 +8,7 @@
 //! terrain at x(t) − (a_1 − a_i). Wheel motion is vertical (the arm's arc is neglected) and
 //! track tension is neglected. The driver's seat at a_d sees z̈ + a_d θ̈.
 
+use crate::metrics::bands::{BandMetrics, SeatBands};
 use crate::metrics::comfort::{ComfortFilters, ComfortMetrics, ComfortState};
 use crate::metrics::{Accumulator, Metrics};
 use crate::model::control::{
@@ -517,6 +518,8 @@ pub struct InPlaneRunState<R: Real> {
 pub struct InPlaneMetrics {
     pub seat: SeatMetrics,
     pub comfort: ComfortMetrics,
+    /// The seat's 1/3-octave rms (when the study asks for bands).
+    pub bands: Option<BandMetrics>,
     pub stations: Vec<Metrics>,
 }
 
@@ -544,6 +547,7 @@ pub fn in_plane_initial_state<R: Real>(p: &InPlaneParams<R>) -> InPlaneRunState<
 /// Advances an in-plane run to `step_end` (or until it diverges), in the quarter-car's order
 /// per step: every station's controller, the RK4 step, the metrics samples from
 /// `metrics_from_step` on, and `observe(step, state, outputs)` for traces.
+#[allow(clippy::too_many_arguments)]
 pub fn in_plane_advance<R: Scalar>(
     p: &InPlaneParams<R>,
     road: &Road<R>,
@@ -551,6 +555,7 @@ pub fn in_plane_advance<R: Scalar>(
     run: &mut InPlaneRunState<R>,
     step_end: u32,
     metrics_from_step: u32,
+    mut bands: Option<SeatBands<'_, R>>,
     mut observe: impl FnMut(u32, &InPlaneState<R>, &InPlaneOutputs<R>),
 ) {
     let n = p.stations as usize;
@@ -580,12 +585,21 @@ pub fn in_plane_advance<R: Scalar>(
         }
         let (next, out) = in_plane_rk4_step(p, &x_step, road, step, dt_s, &cmd);
         observe(step, &x_step, &out);
-        run.comfort.comfort_sample(
+        let aw = run.comfort.comfort_sample(
             &p.comfort,
             out.seat_accel_mps2,
             true,
             step >= metrics_from_step,
         );
+        if let Some(b) = bands.as_mut() {
+            b.state.bands_sample(
+                b.filters,
+                out.seat_accel_mps2,
+                aw,
+                true,
+                step >= metrics_from_step,
+            );
+        }
         if step >= metrics_from_step {
             run.seat.sample(
                 out.seat_accel_mps2,
@@ -650,6 +664,7 @@ pub fn in_plane_finish<R: Scalar>(
         InPlaneMetrics {
             seat: run.seat.finish(0),
             comfort: run.comfort.finish(&p.comfort, 0),
+            bands: None,
             stations,
         },
     )
@@ -666,7 +681,16 @@ pub fn simulate_in_plane<R: Scalar>(
     observe: impl FnMut(u32, &InPlaneState<R>, &InPlaneOutputs<R>),
 ) -> (RunEnd, InPlaneMetrics) {
     let mut run = in_plane_initial_state(p);
-    in_plane_advance(p, road, dt_s, &mut run, steps, metrics_from_step, observe);
+    in_plane_advance(
+        p,
+        road,
+        dt_s,
+        &mut run,
+        steps,
+        metrics_from_step,
+        None,
+        observe,
+    );
     in_plane_finish(p, &run)
 }
 
@@ -820,6 +844,8 @@ impl InPlaneMetrics {
             valve_open_fraction: max(&|m| m.valve_open_fraction),
             samples: self.stations.first().map_or(0, |m| m.samples),
             comfort: self.comfort,
+            bands: self.bands,
+            boundary: None,
         }
     }
 }

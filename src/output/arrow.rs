@@ -5,6 +5,8 @@
 
 use crate::engine::RunResult;
 use crate::error::{Error, Result};
+use crate::metrics::bands::{band_centre_hz, BandMetrics, BANDS};
+use crate::metrics::boundaries::BoundaryExposure;
 use crate::metrics::comfort::{comfort_label, COMFORT_METRICS};
 use crate::metrics::Metrics;
 use crate::metrics::FLOAT_METRICS;
@@ -86,6 +88,7 @@ pub fn schema(plan: &Plan, provenance: &Provenance) -> Result<Arc<Schema>> {
         fields.push(Field::new(name, DataType::Float64, true));
     }
     fields.push(Field::new("comfort_label", DataType::Utf8, true));
+    fields.extend(exposure_fields(plan));
     if plan.model() == ModelKind::InPlane {
         let n = plan.study.base.in_plane.station_positions_m.len() as i32;
         for name in PITCH_METRICS {
@@ -106,7 +109,7 @@ pub fn schema(plan: &Plan, provenance: &Provenance) -> Result<Arc<Schema>> {
     }
     let base_json =
         serde_json::to_string(&plan.study.base).map_err(|e| Error::Run(e.to_string()))?;
-    let metadata = HashMap::from([
+    let mut metadata = HashMap::from([
         (
             "hydrogas.version".to_string(),
             env!("CARGO_PKG_VERSION").to_string(),
@@ -136,6 +139,16 @@ pub fn schema(plan: &Plan, provenance: &Provenance) -> Result<Arc<Schema>> {
             .to_string(),
         ),
     ]);
+    if let Some(b) = &plan.boundaries {
+        metadata.insert(
+            BOUNDARIES_KEY.to_string(),
+            serde_json::to_string(&b.table).map_err(|e| Error::Run(e.to_string()))?,
+        );
+        metadata.insert(
+            "hydrogas.exposure_boundaries_file".to_string(),
+            b.file.clone(),
+        );
+    }
     Ok(Arc::new(Schema::new(fields).with_metadata(metadata)))
 }
 
@@ -187,28 +200,123 @@ pub fn record_batch(
     )));
     for (k, _) in FLOAT_METRICS.iter().enumerate() {
         cols.push(Arc::new(Float64Array::from_iter(
-            results.iter().map(|r| r.metrics.map(|m| m.floats()[k])),
+            results
+                .iter()
+                .map(|r| r.metrics.as_ref().map(|m| m.floats()[k])),
         )));
     }
     cols.push(Arc::new(UInt32Array::from_iter(
-        results.iter().map(|r| r.metrics.map(|m| m.stop_contacts)),
+        results
+            .iter()
+            .map(|r| r.metrics.as_ref().map(|m| m.stop_contacts)),
     )));
     for k in 0..COMFORT_METRICS.len() {
         cols.push(Arc::new(Float64Array::from_iter(
             results
                 .iter()
-                .map(|r| r.metrics.map(|m| m.comfort.floats()[k])),
+                .map(|r| r.metrics.as_ref().map(|m| m.comfort.floats()[k])),
         )));
     }
     cols.push(Arc::new(StringArray::from_iter(results.iter().map(|r| {
         r.metrics
+            .as_ref()
             .map(|m| comfort_label(m.comfort.accel_wk_rms_mps2))
     }))));
+    exposure_columns(plan, results, &mut cols)?;
     if plan.model() == ModelKind::InPlane {
         in_plane_columns(plan, results, &mut cols)?;
     }
     RecordBatch::try_new(schema.clone(), cols)
         .map_err(|e| Error::Run(format!("building the result table: {e}")))
+}
+
+/// Schema metadata key of the boundary table a study's runs were judged against (JSON of
+/// [`BoundaryTable`]), so that `plot exposure` draws the curves the rows used.
+pub const BOUNDARIES_KEY: &str = "hydrogas.exposure_boundaries";
+
+/// Field metadata key of a band list column: its bands' exact centre frequencies (JSON).
+pub const BAND_CENTRES_KEY: &str = "hydrogas.band_centres_hz";
+
+/// The seat-band list columns (with `[exposure] bands`) and the band-by-band exposure columns
+/// (with `[exposure] boundaries`).
+fn exposure_fields(plan: &Plan) -> Vec<Field> {
+    let mut fields = Vec::new();
+    if plan.study.exposure.bands_on() {
+        let centres: Vec<f64> = (0..BANDS).map(band_centre_hz).collect();
+        let json = serde_json::to_string(&centres).expect("numbers serialise");
+        for name in BAND_COLUMNS {
+            fields.push(
+                Field::new(
+                    name,
+                    DataType::FixedSizeList(
+                        Arc::new(Field::new("item", DataType::Float64, false)),
+                        BANDS as i32,
+                    ),
+                    true,
+                )
+                .with_metadata(HashMap::from([(
+                    BAND_CENTRES_KEY.to_string(),
+                    json.clone(),
+                )])),
+            );
+        }
+    }
+    if plan.boundaries.is_some() {
+        for name in BOUNDARY_COLUMNS {
+            fields.push(Field::new(name, DataType::Float64, true));
+        }
+    }
+    fields
+}
+
+/// The seat's 1/3-octave rms lists, unweighted and `Wk`-weighted, band k at 10^(k/10) Hz.
+pub const BAND_COLUMNS: [&str; 2] = ["seat_band_rms_mps2", "seat_band_wk_rms_mps2"];
+
+/// The exposure the worst band permits (h; 0 above the shortest tabulated time's curve,
+/// infinite below the longest's) and that band's centre frequency (Hz).
+pub const BOUNDARY_COLUMNS: [&str; 2] = ["exposure_boundary_h", "exposure_boundary_band_hz"];
+
+fn exposure_columns(plan: &Plan, results: &[RunResult], cols: &mut Vec<ArrayRef>) -> Result<()> {
+    if plan.study.exposure.bands_on() {
+        let nulls = NullBuffer::from(
+            results
+                .iter()
+                .map(|r| r.metrics.as_ref().is_some_and(|m| m.bands.is_some()))
+                .collect::<Vec<bool>>(),
+        );
+        let pick: [fn(&BandMetrics) -> &[f64; BANDS]; 2] = [|b| &b.rms_mps2, |b| &b.wk_rms_mps2];
+        for f in pick {
+            let values: Vec<f64> = results
+                .iter()
+                .flat_map(
+                    |r| match r.metrics.as_ref().and_then(|m| m.bands.as_ref()) {
+                        Some(b) => *f(b),
+                        None => [0.0; BANDS],
+                    },
+                )
+                .collect();
+            let item = Arc::new(Field::new("item", DataType::Float64, false));
+            cols.push(Arc::new(
+                FixedSizeListArray::try_new(
+                    item,
+                    BANDS as i32,
+                    Arc::new(Float64Array::from(values)),
+                    Some(nulls.clone()),
+                )
+                .map_err(|e| Error::Run(format!("building the band columns: {e}")))?,
+            ));
+        }
+    }
+    if plan.boundaries.is_some() {
+        let boundary = |f: fn(&BoundaryExposure) -> f64| -> ArrayRef {
+            Arc::new(Float64Array::from_iter(results.iter().map(|r| {
+                r.metrics.as_ref().and_then(|m| m.boundary.as_ref()).map(f)
+            })))
+        };
+        cols.push(boundary(|b| b.permitted_h));
+        cols.push(boundary(|b| b.band_hz));
+    }
+    Ok(())
 }
 
 /// The in-plane columns: pitch figures, then each station metric as a fixed-size list (one

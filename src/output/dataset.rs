@@ -52,6 +52,9 @@ pub struct Identity {
     pub parameters_sha256: String,
     /// Each measured profile (as the study names it) and the SHA-256 of its bytes.
     pub terrain_inputs: BTreeMap<String, String>,
+    /// The `[exposure] boundaries` table (as the study names it) and the SHA-256 of its bytes.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub exposure_inputs: BTreeMap<String, String>,
     pub runs: u64,
     pub precision: String,
     /// `cpu` or `gpu`.
@@ -91,6 +94,11 @@ impl Identity {
             study_sha256: sha256_hex(study.text.as_bytes()),
             parameters_sha256: sha256_hex(parameters.as_bytes()),
             terrain_inputs,
+            exposure_inputs: plan
+                .boundaries
+                .iter()
+                .map(|b| (b.file.clone(), b.sha256.clone()))
+                .collect(),
             runs: plan.runs(),
             precision: precision.to_string(),
             backend: backend.to_string(),
@@ -130,19 +138,24 @@ impl Identity {
             short(&self.parameters_sha256),
             short(&other.parameters_sha256),
         );
-        let files: std::collections::BTreeSet<&String> = self
-            .terrain_inputs
-            .keys()
-            .chain(other.terrain_inputs.keys())
-            .collect();
-        for f in files {
-            let show =
-                |m: &BTreeMap<String, String>| m.get(f).map_or("absent".into(), |h| short(h));
-            field(
-                &format!("measured profile {} (SHA-256)", quoted(f)),
-                show(&self.terrain_inputs),
-                show(&other.terrain_inputs),
-            );
+        for (what, a, b) in [
+            (
+                "measured profile",
+                &self.terrain_inputs,
+                &other.terrain_inputs,
+            ),
+            (
+                "exposure boundary table",
+                &self.exposure_inputs,
+                &other.exposure_inputs,
+            ),
+        ] {
+            let files: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+            for f in files {
+                let show =
+                    |m: &BTreeMap<String, String>| m.get(f).map_or("absent".into(), |h| short(h));
+                field(&format!("{what} {} (SHA-256)", quoted(f)), show(a), show(b));
+            }
         }
         field("runs", self.runs.to_string(), other.runs.to_string());
         field("precision", self.precision.clone(), other.precision.clone());

@@ -3,6 +3,7 @@
 //! raises it in a `[limits]` table, e.g. `[limits] max_runs = 1_000_000_000`.
 
 use crate::engine::RunResult;
+use crate::metrics::bands::{BandState, BANDS};
 use crate::metrics::comfort::COMFORT_METRICS;
 use crate::metrics::FLOAT_METRICS;
 use serde::Deserialize;
@@ -210,15 +211,21 @@ impl Size {
 /// Bytes of a result row: ids, axes, speed, status, static travel, steps, the metrics, the
 /// comfort metrics and label (8 bytes each); for the in-plane model with `stations`, the pitch
 /// figures and one value per station of every station metric (4 bytes for the u32 ones).
-pub fn row_bytes(design_axes: usize, terrain_axes: usize, stations: usize) -> u64 {
+pub fn row_bytes(design_axes: usize, terrain_axes: usize, stations: usize, bands: bool) -> u64 {
     let base =
         8 * (8 + design_axes + terrain_axes + FLOAT_METRICS.len() + COMFORT_METRICS.len() + 2);
+    // Two band lists and the boundary columns, and the bands' filter states in f64.
+    let bands = if bands {
+        8 * (2 * BANDS + 2) + std::mem::size_of::<BandState<f64>>()
+    } else {
+        0
+    };
     let in_plane = if stations > 0 {
         8 * 4 + 8 * stations * (FLOAT_METRICS.len() - 1) + 4 * stations
     } else {
         0
     };
-    (base + in_plane) as u64
+    (base + in_plane + bands) as u64
 }
 
 /// A byte count for people: `512 B`, `3.2 KiB`, `41.0 MiB`, `2.50 GiB`.

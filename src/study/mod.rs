@@ -37,6 +37,8 @@ struct StudyFile {
     sample: Option<toml::Table>,
     #[serde(default)]
     limits: limits::Limits,
+    #[serde(default)]
+    exposure: spec::Exposure,
 }
 
 /// A parsed, validated study.
@@ -52,6 +54,8 @@ pub struct Study {
     pub sample: Option<sample::SampleSpec>,
     /// The `[limits]` ceilings on the study's size.
     pub limits: limits::Limits,
+    /// The `[exposure]` options.
+    pub exposure: spec::Exposure,
 }
 
 /// Most bytes of a study file: a study is a page or two of text, and 16 MiB still holds
@@ -192,6 +196,9 @@ impl Study {
             .transpose()
             .map_err(|m| Error::input(path, m))?;
         file.limits.validate().map_err(|m| Error::input(path, m))?;
+        file.exposure
+            .validate()
+            .map_err(|m| Error::input(path, m))?;
         Ok(Study {
             path: path.to_path_buf(),
             text,
@@ -201,6 +208,7 @@ impl Study {
             variants: file.variant,
             sample,
             limits: file.limits,
+            exposure: file.exposure,
         })
     }
 }

@@ -6,6 +6,7 @@ use super::sample::{Method, SampleSpec, Sampler};
 use super::spec::{Model, ModelKind, Terrain, G_MPS2};
 use super::Study;
 use crate::error::{Error, Result};
+use crate::metrics::boundaries::BoundaryTable;
 use crate::model::characteristics::{linearise, Linearised};
 use crate::terrain::measured::Samples;
 use crate::text::number;
@@ -83,6 +84,16 @@ pub struct Plan {
     pub speeds_kmh: Vec<f64>,
     /// Runs, steps, terrain samples and row bytes, checked against the study's `[limits]`.
     pub size: Size,
+    /// The `[exposure] boundaries` table, read once.
+    pub boundaries: Option<Boundaries>,
+}
+
+/// An exposure boundary table as the study names it, with the SHA-256 of the bytes read.
+#[derive(Clone, Debug)]
+pub struct Boundaries {
+    pub file: String,
+    pub table: BoundaryTable,
+    pub sha256: String,
 }
 
 /// The design's linearisation at static (its dt bound and static travel). In-plane designs
@@ -717,6 +728,7 @@ impl Plan {
                     ModelKind::QuarterCar => 0,
                     ModelKind::InPlane => study.base.in_plane.station_positions_m.len(),
                 },
+                study.exposure.bands_on(),
             ),
             ..Size::default()
         };
@@ -764,6 +776,14 @@ impl Plan {
                                 model.simulation.dt_s
                             )));
                         }
+                        let max_band_dt_s = crate::metrics::bands::max_band_dt_s();
+                        if study.exposure.bands_on() && model.simulation.dt_s > max_band_dt_s {
+                            return Err(bad(format!(
+                                "key `simulation.dt_s`: the 1/3-octave bands of [exposure] (to 89.1 Hz) need a step of at most {max_band_dt_s:.3e} s{}, got {}",
+                                if n_designs > 1 { format!(" (design {d})") } else { String::new() },
+                                model.simulation.dt_s
+                            )));
+                        }
                         DesignState::Ready(Box::new(model), Box::new(lin))
                     }
                 },
@@ -799,7 +819,20 @@ impl Plan {
         .map_err(&bad)?;
         size_runs(&mut size, &designs, &terrains, &speeds_kmh, &lim).map_err(&bad)?;
         check_memory(&size, design_axes.len() as u64, &lim).map_err(&bad)?;
+        let boundaries = match &study.exposure.boundaries {
+            None => None,
+            Some(name) => {
+                let path = file.parent().unwrap_or(std::path::Path::new("")).join(name);
+                let (table, sha256) = BoundaryTable::read(&path, "exposure.boundaries")?;
+                Some(Boundaries {
+                    file: name.clone(),
+                    table,
+                    sha256,
+                })
+            }
+        };
         Ok(Plan {
+            boundaries,
             study,
             design_axes,
             terrain_axes,
@@ -808,6 +841,16 @@ impl Plan {
             speeds_kmh,
             size,
         })
+    }
+
+    /// A finished run's metrics with the exposure its worst band permits, when the study gives
+    /// a boundary table (the band-by-band rule of [`BoundaryTable::exposure`]).
+    pub fn close_bands(&self, mut m: crate::metrics::Metrics) -> crate::metrics::Metrics {
+        m.boundary = match (&self.boundaries, &m.bands) {
+            (Some(b), Some(bands)) => Some(b.table.exposure(&bands.rms_mps2)),
+            _ => None,
+        };
+        m
     }
 
     /// The vehicle model every run of the plan integrates.

@@ -2,7 +2,6 @@
 //! once by the plan and resampled by linear interpolation.
 
 use crate::error::{Error, Result};
-use crate::text::excerpt;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -63,17 +62,24 @@ impl Samples {
             MAX_PROFILE_BYTES,
         )?;
         let sha256 = crate::output::dataset::sha256_hex(&bytes);
-        let (x, z) = if bytes.starts_with(b"ARROW1") {
-            read_arrow(path, bytes)?
-        } else {
-            let text = crate::text::utf8(bytes).map_err(|m| {
-                Error::input(
+        let table = crate::table::read_columns(path, bytes, &["x_m", "z_m"], "a profile")?;
+        for i in 1..table.len() {
+            let (last, x) = (table.values[0][i - 1], table.values[0][i]);
+            if x <= last {
+                return Err(Error::input(
                     path,
-                    format!("{m} (a CSV profile is text; an Arrow IPC file starts with ARROW1)"),
-                )
-            })?;
-            read_csv(path, &text)?
-        };
+                    format!(
+                        "{}: expected x_m to increase, got {x} after {last}",
+                        table.at(i)
+                    ),
+                ));
+            }
+        }
+        let mut values = table.values.into_iter();
+        let (x, z) = (
+            values.next().unwrap_or_default(),
+            values.next().unwrap_or_default(),
+        );
         if x.len() < 2 {
             return Err(Error::input(
                 path,
@@ -86,122 +92,4 @@ impl Samples {
             sha256,
         }))))
     }
-}
-
-/// Each row's (x, z), checked: finite, and x strictly increasing.
-struct Rows {
-    x: Vec<f64>,
-    z: Vec<f64>,
-}
-
-impl Rows {
-    fn push(&mut self, x: f64, z: f64, at: impl Fn() -> String) -> std::result::Result<(), String> {
-        if !x.is_finite() || !z.is_finite() {
-            return Err(format!("{}: expected finite x_m and z_m", at()));
-        }
-        if let Some(&last) = self.x.last() {
-            if x <= last {
-                return Err(format!(
-                    "{}: expected x_m to increase, got {x} after {last}",
-                    at()
-                ));
-            }
-        }
-        self.x.push(x);
-        self.z.push(z);
-        Ok(())
-    }
-}
-
-fn read_csv(path: &Path, text: &str) -> Result<(Vec<f64>, Vec<f64>)> {
-    let bad = |m: String| Error::input(path, m);
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-    let (header_line, header) = lines
-        .next()
-        .ok_or_else(|| bad("expected a header line naming the columns x_m and z_m".into()))?;
-    let names: Vec<&str> = header.split(',').map(|s| s.trim()).collect();
-    let column = |name: &str| {
-        names.iter().position(|&n| n == name).ok_or_else(|| {
-            bad(format!(
-                "line {header_line}: expected a header with columns `x_m` and `z_m`, got `{}`",
-                excerpt(header.as_bytes())
-            ))
-        })
-    };
-    let (cx, cz) = (column("x_m")?, column("z_m")?);
-    let mut rows = Rows {
-        x: Vec::new(),
-        z: Vec::new(),
-    };
-    for (line, l) in lines {
-        let fields: Vec<&str> = l.split(',').map(|s| s.trim()).collect();
-        if fields.len() != names.len() {
-            return Err(bad(format!(
-                "line {line}: expected {} fields like the header, got {}",
-                names.len(),
-                fields.len()
-            )));
-        }
-        let num = |c: usize, name: &str| {
-            fields[c].parse::<f64>().map_err(|_| {
-                bad(format!(
-                    "line {line}: expected a number in column `{name}`, got `{}`",
-                    excerpt(fields[c].as_bytes())
-                ))
-            })
-        };
-        let (x, z) = (num(cx, "x_m")?, num(cz, "z_m")?);
-        rows.push(x, z, || format!("line {line}")).map_err(bad)?;
-    }
-    Ok((rows.x, rows.z))
-}
-
-fn read_arrow(path: &Path, bytes: Vec<u8>) -> Result<(Vec<f64>, Vec<f64>)> {
-    use arrow::array::{Array, AsArray};
-    use arrow::datatypes::{DataType, Float64Type};
-    let bad = |m: String| Error::input(path, m);
-    let reader = arrow::ipc::reader::FileReader::try_new(std::io::Cursor::new(bytes), None)
-        .map_err(|e| bad(format!("cannot read the Arrow file: {e}")))?;
-    let mut rows = Rows {
-        x: Vec::new(),
-        z: Vec::new(),
-    };
-    let mut row = 0usize;
-    for batch in reader {
-        let batch = batch.map_err(|e| bad(format!("cannot read the Arrow file: {e}")))?;
-        let column = |name: &str| -> Result<arrow::array::ArrayRef> {
-            let c = batch
-                .column_by_name(name)
-                .ok_or_else(|| bad(format!("expected a column `{name}`")))?;
-            if !matches!(c.data_type(), DataType::Float64 | DataType::Float32) {
-                return Err(bad(format!(
-                    "column `{name}`: expected floating-point numbers, got {}",
-                    c.data_type()
-                )));
-            }
-            arrow::compute::cast(c, &DataType::Float64)
-                .map_err(|e| bad(format!("column `{name}`: {e}")))
-        };
-        let (x, z) = (column("x_m")?, column("z_m")?);
-        let (x, z) = (
-            x.as_primitive::<Float64Type>(),
-            z.as_primitive::<Float64Type>(),
-        );
-        for i in 0..batch.num_rows() {
-            if x.is_null(i) || z.is_null(i) {
-                return Err(bad(format!(
-                    "row {}: expected x_m and z_m, got a null",
-                    row + i
-                )));
-            }
-            rows.push(x.value(i), z.value(i), || format!("row {}", row + i))
-                .map_err(bad)?;
-        }
-        row += batch.num_rows();
-    }
-    Ok((rows.x, rows.z))
 }

@@ -1,0 +1,195 @@
+//! Exposure boundaries judged band by band, the way ISO 2631:1985 did (the paper's Fig. 10):
+//! curves of the permitted 1/3-octave rms acceleration against frequency, one per exposure
+//! time. The standard's curves are not in the project's reference material, so the tool ships
+//! none: `[exposure] boundaries = "FILE"` names a table the user transcribes from their own
+//! copy (CSV or Arrow: `frequency_hz, exposure_h, a_rms_mps2`, one row per point of a curve).
+//!
+//! A run's permitted exposure is that of its worst band: for each band, the exposure time at
+//! which the boundary meets the band's rms — the boundary at the band's centre frequency by
+//! log-log interpolation along each curve, then log-log interpolation between the curves of
+//! the two bracketing exposure times — and the least of these over the bands.
+
+use super::bands::{band_centre_hz, BANDS};
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Most bytes of a boundary table: a transcription is some hundreds of rows.
+pub const MAX_BOUNDARY_BYTES: u64 = 16 << 20;
+
+/// One boundary: the permitted rms (m/s²) at each frequency (Hz, increasing) for an exposure
+/// time (h).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Curve {
+    pub exposure_h: f64,
+    pub frequency_hz: Vec<f64>,
+    pub a_rms_mps2: Vec<f64>,
+}
+
+/// A validated boundary table: at least two curves, sorted by exposure time, each spanning the
+/// 20 bands' centre frequencies, each lower than the one before it at every band.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BoundaryTable {
+    pub curves: Vec<Curve>,
+}
+
+/// The exposure a run's bands permit.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BoundaryExposure {
+    /// Hours permitted by the worst band: 0 when a band exceeds the shortest time's curve,
+    /// infinite when every band lies below the longest time's curve (the table sets no limit).
+    pub permitted_h: f64,
+    /// Centre frequency of that band, Hz.
+    pub band_hz: f64,
+}
+
+/// Linear interpolation of y at x along (xs, ys), xs increasing, x inside.
+fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
+    let i = xs.partition_point(|&v| v < x).clamp(1, xs.len() - 1);
+    let f = (x - xs[i - 1]) / (xs[i] - xs[i - 1]);
+    ys[i - 1] + f * (ys[i] - ys[i - 1])
+}
+
+impl Curve {
+    /// The permitted rms at `f_hz` inside the curve's span, by log-log interpolation, m/s².
+    pub fn a_rms_at(&self, f_hz: f64) -> f64 {
+        let lf: Vec<f64> = self.frequency_hz.iter().map(|f| f.ln()).collect();
+        let la: Vec<f64> = self.a_rms_mps2.iter().map(|a| a.ln()).collect();
+        interpolate(&lf, &la, f_hz.ln()).exp()
+    }
+}
+
+impl BoundaryTable {
+    /// Reads and checks a table (a regular file of at most [`MAX_BOUNDARY_BYTES`]); `key`
+    /// names the study key that gave the path, for errors.
+    pub fn read(path: &Path, key: &str) -> Result<(BoundaryTable, String)> {
+        let what = format!("the exposure boundary table (key `{key}`)");
+        let bytes = crate::study::read_regular_file(path, &what, MAX_BOUNDARY_BYTES)?;
+        let sha256 = crate::output::dataset::sha256_hex(&bytes);
+        let t = crate::table::read_columns(
+            path,
+            bytes,
+            &["frequency_hz", "exposure_h", "a_rms_mps2"],
+            "a boundary table",
+        )?;
+        let bad = |m: String| Error::input(path, m);
+        let mut curves: Vec<Curve> = Vec::new();
+        for i in 0..t.len() {
+            let (f, h, a) = (t.values[0][i], t.values[1][i], t.values[2][i]);
+            if f <= 0.0 || h <= 0.0 || a <= 0.0 {
+                return Err(bad(format!(
+                    "{}: expected positive frequency_hz, exposure_h and a_rms_mps2, got {f}, {h}, {a}",
+                    t.at(i)
+                )));
+            }
+            let curve = match curves.iter_mut().find(|c| c.exposure_h == h) {
+                Some(c) => c,
+                None => {
+                    curves.push(Curve {
+                        exposure_h: h,
+                        frequency_hz: Vec::new(),
+                        a_rms_mps2: Vec::new(),
+                    });
+                    curves.last_mut().expect("pushed")
+                }
+            };
+            if let Some(&last) = curve.frequency_hz.last() {
+                if f <= last {
+                    return Err(bad(format!(
+                        "{}: expected frequency_hz to increase along the curve of exposure_h = {h}, got {f} after {last}",
+                        t.at(i)
+                    )));
+                }
+            }
+            curve.frequency_hz.push(f);
+            curve.a_rms_mps2.push(a);
+        }
+        let table = BoundaryTable::new(curves).map_err(bad)?;
+        Ok((table, sha256))
+    }
+
+    /// Sorts the curves by exposure time and checks them (see [`BoundaryTable`]).
+    pub fn new(mut curves: Vec<Curve>) -> std::result::Result<BoundaryTable, String> {
+        curves.sort_by(|a, b| a.exposure_h.total_cmp(&b.exposure_h));
+        if curves.len() < 2 {
+            return Err(format!(
+                "expected curves for at least two exposure times (exposure_h), got {}",
+                curves.len()
+            ));
+        }
+        let (lo, hi) = (band_centre_hz(0), band_centre_hz(BANDS - 1));
+        for c in &curves {
+            let n = c.frequency_hz.len();
+            if n != c.a_rms_mps2.len() || n < 2 {
+                return Err(format!(
+                    "the curve of exposure_h = {}: expected at least two points, got {n}",
+                    c.exposure_h
+                ));
+            }
+            let (first, last) = (c.frequency_hz[0], c.frequency_hz[n - 1]);
+            if first > lo * (1.0 + 1e-9) || last < hi * (1.0 - 1e-9) {
+                return Err(format!(
+                    "the curve of exposure_h = {} spans {first}–{last} Hz; the 1/3-octave bands need {lo}–{hi:.2} Hz (nominal 1–80 Hz)",
+                    c.exposure_h
+                ));
+            }
+        }
+        for k in 0..BANDS {
+            let f = band_centre_hz(k);
+            for pair in curves.windows(2) {
+                let (a0, a1) = (pair[0].a_rms_at(f), pair[1].a_rms_at(f));
+                if a1 >= a0 {
+                    return Err(format!(
+                        "at {f:.2} Hz the curve of exposure_h = {} ({a1:.4} m/s²) is not below that of exposure_h = {} ({a0:.4} m/s²): a longer exposure must permit less",
+                        pair[1].exposure_h, pair[0].exposure_h
+                    ));
+                }
+            }
+        }
+        Ok(BoundaryTable { curves })
+    }
+
+    /// Hours permitted by a band of rms `a_mps2` at `f_hz`: log-log interpolation in time
+    /// between the curves that bracket it (0 above the shortest time's curve, infinite below
+    /// the longest's).
+    pub fn permitted_h(&self, f_hz: f64, a_mps2: f64) -> f64 {
+        let limits: Vec<f64> = self.curves.iter().map(|c| c.a_rms_at(f_hz)).collect();
+        let last = self.curves.len() - 1;
+        if a_mps2 > limits[0] {
+            return 0.0;
+        }
+        if a_mps2 < limits[last] {
+            return f64::INFINITY;
+        }
+        // limits decrease with exposure: the pair j, j + 1 with limits[j] ≥ a ≥ limits[j + 1].
+        let j = (0..last)
+            .find(|&j| a_mps2 >= limits[j + 1])
+            .expect("a lies between the first and the last curve");
+        let (t0, t1) = (
+            self.curves[j].exposure_h.ln(),
+            self.curves[j + 1].exposure_h.ln(),
+        );
+        let (l0, l1) = (limits[j].ln(), limits[j + 1].ln());
+        (t0 + (a_mps2.ln() - l0) / (l1 - l0) * (t1 - t0)).exp()
+    }
+
+    /// The band-by-band rule over a run's unweighted 1/3-octave rms: the least permitted time
+    /// and its band; where bands tie (all infinite, or several at 0) the band nearest or
+    /// furthest over the longest time's curve (the largest rms over that curve).
+    pub fn exposure(&self, band_rms_mps2: &[f64; BANDS]) -> BoundaryExposure {
+        let longest = self.curves.last().expect("at least two curves");
+        let mut worst: Option<(f64, f64, f64)> = None;
+        for (k, &a) in band_rms_mps2.iter().enumerate() {
+            let f = band_centre_hz(k);
+            let (t, over) = (self.permitted_h(f, a), a / longest.a_rms_at(f));
+            if worst.is_none_or(|(t0, over0, _)| t < t0 || (t == t0 && over > over0)) {
+                worst = Some((t, over, f));
+            }
+        }
+        let (permitted_h, _, band_hz) = worst.expect("20 bands");
+        BoundaryExposure {
+            permitted_h,
+            band_hz,
+        }
+    }
+}
