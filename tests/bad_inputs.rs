@@ -1090,6 +1090,15 @@ fn axis_cases(out: &mut Vec<Case>) {
         ("limits/unknown-key", format!("{HEADER}{terrain}\n[limits]\nmax_patience = 3\n"), vec!["max_patience"]),
         ("limits/steps-per-run-over-engine", format!("{HEADER}{terrain}\n[limits]\nmax_steps_per_run = 18446744073709551615\n"), vec!["max_steps_per_run"]),
         ("limits/exceeded", format!("{HEADER}{terrain}\n[limits]\nmax_runs = 3\n\n[sweep]\nspeed_kmh = [10, 20, 30, 40]\n"), vec!["max_runs"]),
+        ("exposure/unknown-key", format!("{HEADER}{terrain}\n[exposure]\nband = true\n"), vec!["exposure.band"]),
+        ("exposure/bands-string", format!("{HEADER}{terrain}\n[exposure]\nbands = \"yes\"\n"), vec!["exposure.bands"]),
+        ("exposure/boundaries-number", format!("{HEADER}{terrain}\n[exposure]\nboundaries = 3\n"), vec!["exposure.boundaries"]),
+        ("exposure/boundaries-empty", format!("{HEADER}{terrain}\n[exposure]\nboundaries = \" \"\n"), vec!["exposure.boundaries"]),
+        ("exposure/bands-off-with-boundaries", format!("{HEADER}{terrain}\n[exposure]\nbands = false\nboundaries = \"b.csv\"\n"), vec!["exposure.bands"]),
+        ("exposure/boundaries-missing", format!("{HEADER}{terrain}\n[exposure]\nboundaries = \"no-such-table.csv\"\n"), vec!["exposure.boundaries", "no-such-table.csv"]),
+        ("exposure/boundaries-directory", format!("{HEADER}{terrain}\n[exposure]\nboundaries = \".\"\n"), vec!["exposure.boundaries"]),
+        ("exposure/swept", format!("{HEADER}{terrain}\n[sweep]\n\"exposure.bands\" = [true, false]\n"), vec!["exposure.bands"]),
+        ("exposure/bands-step-too-long", format!("{HEADER}[simulation]\ndt_s = 0.006\n{terrain}\n[exposure]\nbands = true\n"), vec!["simulation.dt_s"]),
     ]);
     for (i, (name, text, keys)) in cases.into_iter().enumerate() {
         let c = study_case(name, text, &keys);

@@ -823,7 +823,9 @@ impl Plan {
             None => None,
             Some(name) => {
                 let path = file.parent().unwrap_or(std::path::Path::new("")).join(name);
-                let (table, sha256) = BoundaryTable::read(&path, "exposure.boundaries")?;
+                // Errors name the study and its key, then the table and what is wrong in it.
+                let (table, sha256) = BoundaryTable::read(&path, "exposure.boundaries")
+                    .map_err(|e| bad(format!("key `exposure.boundaries`: {e}")))?;
                 Some(Boundaries {
                     file: name.clone(),
                     table,
