@@ -38,7 +38,17 @@ impl Columns {
 /// `a`, `a` and `b`, `a`, `b` and `c`: the names, each in backticks.
 fn listed(names: &[&str]) -> String {
     let quoted: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
-    match quoted.split_last() {
+    joined(&quoted)
+}
+
+/// a, a and b, a, b and c.
+fn plain_listed(names: &[&str]) -> String {
+    let plain: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+    joined(&plain)
+}
+
+fn joined(items: &[String]) -> String {
+    match items.split_last() {
         None => String::new(),
         Some((last, [])) => last.clone(),
         Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
@@ -70,7 +80,7 @@ fn push_row(
     at: impl Fn() -> String,
 ) -> std::result::Result<(), String> {
     if row.iter().any(|v| !v.is_finite()) {
-        return Err(format!("{}: expected finite {}", at(), names.join(" and ")));
+        return Err(format!("{}: expected finite {}", at(), plain_listed(names)));
     }
     for (c, v) in columns.iter_mut().zip(row) {
         c.push(*v);
@@ -80,6 +90,8 @@ fn push_row(
 
 fn read_csv(path: &Path, text: &str, names: &[&str]) -> Result<Columns> {
     let bad = |m: String| Error::input(path, m);
+    // A byte-order mark (spreadsheets write one) is not part of the header.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()
@@ -150,9 +162,9 @@ fn read_arrow(path: &Path, bytes: Vec<u8>, names: &[&str]) -> Result<Columns> {
             let c = batch
                 .column_by_name(name)
                 .ok_or_else(|| bad(format!("expected a column `{name}`")))?;
-            if !matches!(c.data_type(), DataType::Float64 | DataType::Float32) {
+            if !c.data_type().is_numeric() {
                 return Err(bad(format!(
-                    "column `{name}`: expected floating-point numbers, got {}",
+                    "column `{name}`: expected numbers, got {}",
                     c.data_type()
                 )));
             }
@@ -172,7 +184,7 @@ fn read_arrow(path: &Path, bytes: Vec<u8>, names: &[&str]) -> Result<Columns> {
                 return Err(bad(format!(
                     "row {}: expected {}, got a null",
                     row + i,
-                    names.join(" and ")
+                    plain_listed(names)
                 )));
             }
             let values: Vec<f64> = cols.iter().map(|c| c.value(i)).collect();

@@ -175,7 +175,7 @@ fn the_bands_of_white_noise_add_up_to_its_mean_square() {
 
 fn synthetic_table() -> BoundaryTable {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/synthetic_boundaries.csv");
-    BoundaryTable::read(&path, "exposure.boundaries")
+    BoundaryTable::read(&path)
         .unwrap_or_else(|e| panic!("{e}"))
         .0
 }
@@ -238,10 +238,12 @@ fn the_worst_band_of_a_two_tone_signal_sets_the_permitted_exposure() {
     // Each band alone, straight from the rule.
     assert!((table.permitted_h(f_a, rms_a) / t_a - 1.0).abs() < 1e-9);
     assert!((table.permitted_h(f_b, rms_b) / t_b - 1.0).abs() < 1e-9);
-    // Beyond the table: above the 1 h curve nothing is permitted, below the 8 h curve the table
-    // sets no limit; a table point is met exactly.
+    // Beyond the table, on the crew's side: above the 1 h curve nothing is permitted (0), at or
+    // below the 8 h curve at least 8 h (8); a table point is met exactly; no rms, no time.
     assert_eq!(table.permitted_h(5.0, 2.5), 0.0);
-    assert!(table.permitted_h(5.0, 0.5).is_infinite());
+    assert_eq!(table.permitted_h(5.0, 0.5), 8.0);
+    assert_eq!(table.permitted_h(5.0, 0.63), 8.0);
+    assert!(table.permitted_h(5.0, f64::NAN).is_nan());
     assert!((table.permitted_h(6.0, 1.0) - 4.0).abs() < 1e-12);
 }
 
@@ -252,7 +254,11 @@ fn a_boundary_table_that_cannot_be_inverted_is_refused() {
         frequency_hz: vec![1.0, 80.0],
         a_rms_mps2: vec![a, a],
     };
-    let cases: [(Vec<Curve>, &str); 4] = [
+    let many: Vec<Curve> = (1..=65)
+        .map(|h| curve(h as f64, 100.0 / h as f64))
+        .collect();
+    let cases: [(Vec<Curve>, &str); 5] = [
+        (many, "at most 64 curves"),
         (vec![curve(1.0, 2.0)], "at least two exposure times"),
         (
             vec![curve(1.0, 2.0), curve(4.0, 3.0)],
@@ -343,8 +349,8 @@ fn a_study_with_boundaries_writes_bands_and_the_exposure_its_worst_band_permits(
                 .collect();
             let t = if a > l[0] {
                 0.0
-            } else if a < l[2] {
-                f64::INFINITY
+            } else if a <= l[2] {
+                8.0
             } else {
                 let (j, t0, t1) = if a >= l[1] {
                     (0, 1.0f64, 4.0f64)
@@ -359,13 +365,13 @@ fn a_study_with_boundaries_writes_bands_and_the_exposure_its_worst_band_permits(
             }
         }
         assert!(
-            hours.value(i) == worst.0 || (hours.value(i) / worst.0 - 1.0).abs() < 1e-9,
+            (hours.value(i) / worst.0 - 1.0).abs() < 1e-9 || hours.value(i) == worst.0,
             "row {i}: {} h vs {} h by hand",
             hours.value(i),
             worst.0
         );
         assert_eq!(band.value(i), worst.2);
-        finite += usize::from(worst.0.is_finite() && worst.0 > 0.0);
+        finite += usize::from(worst.0 > 0.0 && worst.0 < 8.0);
     }
     assert!(
         finite >= 2,
@@ -386,8 +392,8 @@ fn a_study_with_boundaries_writes_bands_and_the_exposure_its_worst_band_permits(
         "band rms acceleration, m/s²",
         "1 h",
         "8 h",
-        "run 0, passive, 20 km/h",
-        "run 3, skyhook, 40 km/h",
+        "run 0, design 0, passive, 20 km/h",
+        "run 3, design 1, skyhook, 40 km/h",
     ] {
         assert!(
             texts.iter().any(|t| t == expected),
@@ -397,6 +403,7 @@ fn a_study_with_boundaries_writes_bands_and_the_exposure_its_worst_band_permits(
     // Selections that cannot be drawn are refused, naming the argument.
     for (args, expected) in [
         (vec!["--runs", "99"], "run 99 is not among the results"),
+        (vec!["--runs", "3,3"], "run 3 is given twice"),
         (vec![], "expected the runs to draw"),
         (vec!["--where", "speed_kmh > 100"], "no run matches"),
     ] {

@@ -232,6 +232,8 @@ fn ride_limit_arguments_belong_to_their_criterion() {
         "--day-h",
         "4",
     ]);
-    assert!(String::from_utf8_lossy(&r.stderr).contains("A(8) action value 0.5 m/s² in a 4 h day"));
+    assert!(
+        String::from_utf8_lossy(&r.stderr).contains("A(8) action value 0.5 m/s² over 4 h a day")
+    );
     assert_eq!(table(&out).num_rows(), 1);
 }

@@ -66,17 +66,17 @@ impl Target {
         }
     }
 
-    /// The target in words: `absorbed power 6 W`, `A(8) action value 0.5 m/s² over 4 h`.
+    /// The target in words: `absorbed power 6 W`, `A(8) action value 0.5 m/s² over 4 h a day`.
     pub fn label(&self) -> String {
         let day = crate::text::number(self.day_h);
         match self.criterion {
             Criterion::AbsorbedPower => {
                 format!("absorbed power {} W", crate::text::number(self.limit_w))
             }
-            Criterion::A8Action => format!("A(8) action value 0.5 m/s² in a {day} h day"),
-            Criterion::A8Limit => format!("A(8) limit value 1.15 m/s² in a {day} h day"),
-            Criterion::VdvAction => format!("VDV action value 9.1 m/s^1.75 in a {day} h day"),
-            Criterion::VdvLimit => format!("VDV limit value 21 m/s^1.75 in a {day} h day"),
+            Criterion::A8Action => format!("A(8) action value 0.5 m/s² over {day} h a day"),
+            Criterion::A8Limit => format!("A(8) limit value 1.15 m/s² over {day} h a day"),
+            Criterion::VdvAction => format!("VDV action value 9.1 m/s^1.75 over {day} h a day"),
+            Criterion::VdvLimit => format!("VDV limit value 21 m/s^1.75 over {day} h a day"),
         }
     }
 }
@@ -211,7 +211,7 @@ pub fn ride_limits<R: CpuPrecision>(
     method: Method,
     tolerance_kmh: f64,
 ) -> Vec<RideLimit> {
-    let limit_w = target.threshold();
+    let threshold = target.threshold();
     let prepared = Prepared::<R>::new(plan);
     let results = run_range(plan, &prepared, 0..plan.runs());
     let mut order: Vec<usize> = (0..plan.speeds_kmh.len()).collect();
@@ -223,7 +223,7 @@ pub fn ride_limits<R: CpuPrecision>(
         crate::study::plan::DesignState::Ready(model, _) => model.simulation.dt_s,
         _ => f64::NAN,
     };
-    let power = |r: &crate::engine::RunResult, design_id: u64| {
+    let severity = |r: &crate::engine::RunResult, design_id: u64| {
         (r.status == Status::Ok)
             .then(|| {
                 r.metrics
@@ -237,23 +237,24 @@ pub fn ride_limits<R: CpuPrecision>(
         .map(|pair| {
             let (design_id, terrain_id) = (pair / n_terrains, pair % n_terrains);
             let first = pair * n_speeds;
-            let powers: Vec<Option<f64>> = order
+            let severities: Vec<Option<f64>> = order
                 .iter()
-                .map(|&i| power(&results[(first + i as u64) as usize], design_id))
+                .map(|&i| severity(&results[(first + i as u64) as usize], design_id))
                 .collect();
             let mut runs = n_speeds as u32;
             let (speed_kmh, status) = match method {
-                Method::Interpolate => interpolate(&speeds, &powers, limit_w),
-                Method::Bisect => match first_crossing(&powers, limit_w) {
+                Method::Interpolate => interpolate(&speeds, &severities, threshold),
+                Method::Bisect => match first_crossing(&severities, threshold) {
                     Err(s) => (None, s),
                     Ok(k) => {
-                        let at = |i: usize| (speeds[i], powers[i].unwrap_or(0.0));
-                        let (v, extra, s) = bisect(at(k - 1), at(k), limit_w, tolerance_kmh, |v| {
-                            power(
-                                &run_at_speed(plan, &prepared, design_id, terrain_id, v),
-                                design_id,
-                            )
-                        });
+                        let at = |i: usize| (speeds[i], severities[i].unwrap_or(0.0));
+                        let (v, extra, s) =
+                            bisect(at(k - 1), at(k), threshold, tolerance_kmh, |v| {
+                                severity(
+                                    &run_at_speed(plan, &prepared, design_id, terrain_id, v),
+                                    design_id,
+                                )
+                            });
                         runs += extra;
                         (v, s)
                     }

@@ -98,6 +98,10 @@ pub fn percentile_sorted(sorted: &[f64], q: f64) -> f64 {
     if i + 1 >= sorted.len() {
         return sorted[sorted.len() - 1];
     }
+    // Equal neighbours (two infinities among them) need no interpolation.
+    if sorted[i] == sorted[i + 1] {
+        return sorted[i];
+    }
     sorted[i] + (h - i as f64) * (sorted[i + 1] - sorted[i])
 }
 

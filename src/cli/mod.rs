@@ -202,7 +202,7 @@ enum Command {
         #[arg(long)]
         limit_w: Option<f64>,
         /// Hours of driving a day for the exposure criteria (e.g. 4: the speed at which a 4 h
-        /// day reaches the value).
+        /// day reaches the value); 8 when not given.
         #[arg(long)]
         day_h: Option<f64>,
         #[arg(long, value_enum, default_value_t = hydrogas::analysis::ride_limit::Method::Bisect)]

@@ -157,9 +157,16 @@ pub fn exposure(
         ));
     }
     let column = BAND_COLUMNS[usize::from(weighted)];
-    let mut needed: Vec<String> = ["run_id", "status", "speed_kmh", "variant", column]
-        .map(str::to_string)
-        .into();
+    let mut needed: Vec<String> = [
+        "run_id",
+        "design_id",
+        "status",
+        "speed_kmh",
+        "variant",
+        column,
+    ]
+    .map(str::to_string)
+    .into();
     needed.extend(filter.iter().flat_map(|f| f.columns()));
     let (table, _) = super::read_results(datasets, |n| needed.iter().any(|c| c == n))?;
     if table.column_by_name(column).is_none() {
@@ -167,9 +174,19 @@ pub fn exposure(
             "the results have no `{column}` column: run the study with `[exposure] bands = true`"
         )));
     }
-    let recorded = table.schema().metadata().get(BOUNDARIES_KEY).cloned();
+    // The 1985 boundaries are for unweighted bands: a Wk-weighted chart draws none unless
+    // asked to with --boundaries.
+    let recorded = if weighted {
+        None
+    } else {
+        table.schema().metadata().get(BOUNDARIES_KEY).cloned()
+    };
     let table_of = match (boundaries, recorded) {
-        (Some(path), _) => Some(BoundaryTable::read(path, "argument `--boundaries`")?.0),
+        (Some(path), _) => Some(
+            BoundaryTable::read(path)
+                .map_err(|e| cli(format!("argument `--boundaries`: {e}")))?
+                .0,
+        ),
         (None, Some(json)) => Some(serde_json::from_str::<BoundaryTable>(&json).map_err(|e| {
             cli(format!(
                 "the results' metadata `{BOUNDARIES_KEY}`: expected a boundary table: {e}"
@@ -193,7 +210,10 @@ pub fn exposure(
         (0..table.num_rows()).collect()
     } else {
         let mut rows = Vec::new();
-        for &id in runs {
+        for (k, &id) in runs.iter().enumerate() {
+            if runs[..k].contains(&id) {
+                return Err(cli(format!("argument `--runs`: run {id} is given twice")));
+            }
             let row = (0..table.num_rows())
                 .find(|&i| ids.value(i) == id)
                 .ok_or_else(|| {
@@ -222,6 +242,7 @@ pub fn exposure(
     let lists = bands.as_fixed_size_list();
     let speed = table.column_by_name("speed_kmh").cloned();
     let variant = table.column_by_name("variant").cloned();
+    let design = table.column_by_name("design_id").cloned();
     let mut curves: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
     for &i in &rows {
         if lists.is_null(i) {
@@ -233,6 +254,9 @@ pub fn exposure(
         let values = lists.value(i);
         let values = values.as_primitive::<Float64Type>();
         let mut label = format!("run {}", ids.value(i));
+        if let Some(d) = &design {
+            label.push_str(&format!(", design {}", cell(d, i)));
+        }
         if let Some(v) = &variant {
             label.push_str(&format!(", {}", cell(v, i)));
         }
@@ -263,10 +287,13 @@ pub fn exposure(
             .map(|(name, points)| Series { name, points })
             .collect()
     }
-    let title = if table_of.is_some() {
-        "Seat 1/3-octave spectra over the exposure boundaries (ISO 2631:1985 view)"
-    } else {
-        "Seat 1/3-octave spectra"
+    let title = match (table_of.is_some(), weighted) {
+        (true, false) => {
+            "Seat 1/3-octave spectra over the exposure boundaries (ISO 2631:1985 view)"
+        }
+        (false, false) => "Seat 1/3-octave spectra",
+        (true, true) => "Seat Wk-weighted 1/3-octave spectra over the boundaries given",
+        (false, true) => "Seat Wk-weighted 1/3-octave spectra",
     };
     let y_label = if weighted {
         "Wk-weighted band rms acceleration, m/s²"

@@ -197,7 +197,6 @@ fn table(
             "hydrogas.ride_limit_threshold".to_string(),
             goal.threshold().to_string(),
         ),
-        ("hydrogas.day_h".to_string(), goal.day_h.to_string()),
         (
             "hydrogas.method".to_string(),
             match method {
@@ -215,6 +214,14 @@ fn table(
             plan.study.info.seed.to_string(),
         ),
     ]);
+    // The absorbed-power limit keeps its key; an exposure criterion records its day.
+    let mut metadata = metadata;
+    match goal.criterion {
+        Criterion::AbsorbedPower => {
+            metadata.insert("hydrogas.limit_w".to_string(), goal.limit_w.to_string())
+        }
+        _ => metadata.insert("hydrogas.day_h".to_string(), goal.day_h.to_string()),
+    };
     RecordBatch::try_new(Arc::new(Schema::new(fields).with_metadata(metadata)), cols)
         .map_err(|e| Error::Run(format!("building the ride-limit table: {e}")))
 }

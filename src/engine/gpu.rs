@@ -520,12 +520,14 @@ impl GpuEngine {
                 self.limits.max_storage_buffer_binding_size
             )));
         }
+        // Per run: a band state, and at most one design's band filters (a batch holds no more
+        // designs than runs).
         let band_bytes = if plan.study.exposure.bands_on() {
-            std::mem::size_of::<BandState<f32>>()
+            std::mem::size_of::<BandState<f32>>().max(std::mem::size_of::<BandFilters<f32>>())
         } else {
             0
         };
-        // Each of the two per-run buffers must fit one storage binding.
+        // Each per-run buffer must fit one storage binding.
         let batch = self.max_batch_runs_for(std::mem::size_of::<M::State>().max(band_bytes) as u64);
         let mut out = Vec::with_capacity((runs.end - runs.start) as usize);
         let mut first = runs.start;

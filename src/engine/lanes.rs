@@ -143,7 +143,6 @@ pub fn gather_comfort(p: &[&ComfortFilters<f32>; LANES]) -> ComfortFilters<F32x8
     }
 }
 
-/// A ready run, as the lane engine needs it.
 /// Eight designs' band filters, lane by lane.
 pub fn gather_bands(p: &[&BandFilters<f32>; LANES]) -> BandFilters<F32x8> {
     BandFilters {
@@ -153,6 +152,7 @@ pub fn gather_bands(p: &[&BandFilters<f32>; LANES]) -> BandFilters<F32x8> {
     }
 }
 
+/// A ready run, as the lane engine needs it.
 struct Job<'a> {
     /// Index into the batch's results.
     slot: usize,
@@ -162,6 +162,7 @@ struct Job<'a> {
     dt_s: f32,
     steps: u32,
     metrics_from_step: u32,
+    /// Its design's 1/3-octave filters, when the study asks for bands.
     bands: Option<&'a BandFilters<f32>>,
 }
 

@@ -26,45 +26,74 @@ pub struct Curve {
     pub a_rms_mps2: Vec<f64>,
 }
 
-/// A validated boundary table: at least two curves, sorted by exposure time, each spanning the
-/// 20 bands' centre frequencies, each lower than the one before it at every band.
+/// Most curves of a table (ISO 2631:1985 draws nine exposure times) and most points of one
+/// curve: bounds on what a transcription holds, and on the table recorded in every result file.
+pub const MAX_CURVES: usize = 64;
+pub const MAX_CURVE_POINTS: usize = 1024;
+
+/// A validated boundary table: two to [`MAX_CURVES`] curves, sorted by exposure time, each
+/// spanning the 20 bands' centre frequencies, each lower than the one before it at every band.
+/// Read back from JSON (the results' metadata) it is checked again.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "Curves", into = "Curves")]
 pub struct BoundaryTable {
     pub curves: Vec<Curve>,
+    /// Each curve's permitted rms at the 20 band centres, m/s² (computed once).
+    at_bands: Vec<[f64; BANDS]>,
+}
+
+/// The serialised form of a [`BoundaryTable`]: its curves.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Curves {
+    curves: Vec<Curve>,
+}
+
+impl TryFrom<Curves> for BoundaryTable {
+    type Error = String;
+    fn try_from(c: Curves) -> std::result::Result<Self, String> {
+        BoundaryTable::new(c.curves)
+    }
+}
+
+impl From<BoundaryTable> for Curves {
+    fn from(t: BoundaryTable) -> Curves {
+        Curves { curves: t.curves }
+    }
 }
 
 /// The exposure a run's bands permit.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BoundaryExposure {
-    /// Hours permitted by the worst band: 0 when a band exceeds the shortest time's curve,
-    /// infinite when every band lies below the longest time's curve (the table sets no limit).
+    /// Hours permitted by the worst band, within what the table can say: 0 when a band
+    /// exceeds the shortest time's curve (not even that time is permitted), the longest time
+    /// when every band lies at or below its curve (at least that long). Both ends err on the
+    /// side of the crew.
     pub permitted_h: f64,
     /// Centre frequency of that band, Hz.
     pub band_hz: f64,
 }
 
-/// Linear interpolation of y at x along (xs, ys), xs increasing, x inside.
-fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
-    let i = xs.partition_point(|&v| v < x).clamp(1, xs.len() - 1);
-    let f = (x - xs[i - 1]) / (xs[i] - xs[i - 1]);
-    ys[i - 1] + f * (ys[i] - ys[i - 1])
-}
-
 impl Curve {
-    /// The permitted rms at `f_hz` inside the curve's span, by log-log interpolation, m/s².
+    /// The permitted rms at `f_hz` inside the curve's span, by log-log interpolation between
+    /// the two points around it, m/s².
     pub fn a_rms_at(&self, f_hz: f64) -> f64 {
-        let lf: Vec<f64> = self.frequency_hz.iter().map(|f| f.ln()).collect();
-        let la: Vec<f64> = self.a_rms_mps2.iter().map(|a| a.ln()).collect();
-        interpolate(&lf, &la, f_hz.ln()).exp()
+        let (fs, a) = (&self.frequency_hz, &self.a_rms_mps2);
+        let i = fs.partition_point(|&v| v < f_hz).clamp(1, fs.len() - 1);
+        let t = (f_hz / fs[i - 1]).ln() / (fs[i] / fs[i - 1]).ln();
+        (a[i - 1].ln() + t * (a[i] / a[i - 1]).ln()).exp()
     }
 }
 
 impl BoundaryTable {
-    /// Reads and checks a table (a regular file of at most [`MAX_BOUNDARY_BYTES`]); `key`
-    /// names the study key that gave the path, for errors.
-    pub fn read(path: &Path, key: &str) -> Result<(BoundaryTable, String)> {
-        let what = format!("the exposure boundary table (key `{key}`)");
-        let bytes = crate::study::read_regular_file(path, &what, MAX_BOUNDARY_BYTES)?;
+    /// Reads and checks a table (a regular file of at most [`MAX_BOUNDARY_BYTES`]), with the
+    /// SHA-256 of its bytes; errors name the file (the caller adds the key or argument).
+    pub fn read(path: &Path) -> Result<(BoundaryTable, String)> {
+        let bytes = crate::study::read_regular_file(
+            path,
+            "the exposure boundary table",
+            MAX_BOUNDARY_BYTES,
+        )?;
         let sha256 = crate::output::dataset::sha256_hex(&bytes);
         let t = crate::table::read_columns(
             path,
@@ -82,17 +111,24 @@ impl BoundaryTable {
                     t.at(i)
                 )));
             }
-            let curve = match curves.iter_mut().find(|c| c.exposure_h == h) {
-                Some(c) => c,
+            let index = match curves.iter().position(|c| c.exposure_h == h) {
+                Some(j) => j,
+                None if curves.len() == MAX_CURVES => {
+                    return Err(bad(format!(
+                        "{}: expected at most {MAX_CURVES} exposure times, got another (exposure_h = {h})",
+                        t.at(i)
+                    )));
+                }
                 None => {
                     curves.push(Curve {
                         exposure_h: h,
                         frequency_hz: Vec::new(),
                         a_rms_mps2: Vec::new(),
                     });
-                    curves.last_mut().expect("pushed")
+                    curves.len() - 1
                 }
             };
+            let curve = &mut curves[index];
             if let Some(&last) = curve.frequency_hz.last() {
                 if f <= last {
                     return Err(bad(format!(
@@ -100,6 +136,12 @@ impl BoundaryTable {
                         t.at(i)
                     )));
                 }
+            }
+            if curve.frequency_hz.len() == MAX_CURVE_POINTS {
+                return Err(bad(format!(
+                    "{}: expected at most {MAX_CURVE_POINTS} points on the curve of exposure_h = {h}",
+                    t.at(i)
+                )));
             }
             curve.frequency_hz.push(f);
             curve.a_rms_mps2.push(a);
@@ -134,37 +176,58 @@ impl BoundaryTable {
                 ));
             }
         }
-        for k in 0..BANDS {
-            let f = band_centre_hz(k);
-            for pair in curves.windows(2) {
-                let (a0, a1) = (pair[0].a_rms_at(f), pair[1].a_rms_at(f));
+        if curves.len() > MAX_CURVES
+            || curves
+                .iter()
+                .any(|c| c.frequency_hz.len() > MAX_CURVE_POINTS)
+        {
+            return Err(format!(
+                "expected at most {MAX_CURVES} curves of at most {MAX_CURVE_POINTS} points"
+            ));
+        }
+        let at_bands: Vec<[f64; BANDS]> = curves
+            .iter()
+            .map(|c| std::array::from_fn(|k| c.a_rms_at(band_centre_hz(k))))
+            .collect();
+        for (k, f) in (0..BANDS).map(|k| (k, band_centre_hz(k))) {
+            for j in 1..curves.len() {
+                let (a0, a1) = (at_bands[j - 1][k], at_bands[j][k]);
                 if a1 >= a0 {
                     return Err(format!(
                         "at {f:.2} Hz the curve of exposure_h = {} ({a1:.4} m/s²) is not below that of exposure_h = {} ({a0:.4} m/s²): a longer exposure must permit less",
-                        pair[1].exposure_h, pair[0].exposure_h
+                        curves[j].exposure_h, curves[j - 1].exposure_h
                     ));
                 }
             }
         }
-        Ok(BoundaryTable { curves })
+        Ok(BoundaryTable { curves, at_bands })
     }
 
     /// Hours permitted by a band of rms `a_mps2` at `f_hz`: log-log interpolation in time
-    /// between the curves that bracket it (0 above the shortest time's curve, infinite below
-    /// the longest's).
+    /// between the curves that bracket it; 0 above the shortest time's curve, the longest time
+    /// at or below the longest's (see [`BoundaryExposure`]); NaN for a non-finite rms.
     pub fn permitted_h(&self, f_hz: f64, a_mps2: f64) -> f64 {
         let limits: Vec<f64> = self.curves.iter().map(|c| c.a_rms_at(f_hz)).collect();
+        self.permitted_between(&limits, a_mps2)
+    }
+
+    /// [`permitted_h`](Self::permitted_h) with the curves' limits at the frequency given
+    /// (decreasing with exposure time).
+    fn permitted_between(&self, limits: &[f64], a_mps2: f64) -> f64 {
         let last = self.curves.len() - 1;
+        if !a_mps2.is_finite() {
+            return f64::NAN;
+        }
         if a_mps2 > limits[0] {
             return 0.0;
         }
-        if a_mps2 < limits[last] {
-            return f64::INFINITY;
+        if a_mps2 <= limits[last] {
+            return self.curves[last].exposure_h;
         }
-        // limits decrease with exposure: the pair j, j + 1 with limits[j] ≥ a ≥ limits[j + 1].
+        // The pair j, j + 1 with limits[j] ≥ a > limits[j + 1].
         let j = (0..last)
-            .find(|&j| a_mps2 >= limits[j + 1])
-            .expect("a lies between the first and the last curve");
+            .find(|&j| a_mps2 > limits[j + 1])
+            .unwrap_or(last - 1);
         let (t0, t1) = (
             self.curves[j].exposure_h.ln(),
             self.curves[j + 1].exposure_h.ln(),
@@ -174,19 +237,22 @@ impl BoundaryTable {
     }
 
     /// The band-by-band rule over a run's unweighted 1/3-octave rms: the least permitted time
-    /// and its band; where bands tie (all infinite, or several at 0) the band nearest or
-    /// furthest over the longest time's curve (the largest rms over that curve).
+    /// and its band; where bands tie (several at the longest time, or at 0) the band furthest
+    /// over the longest time's curve (the largest rms over that curve).
     pub fn exposure(&self, band_rms_mps2: &[f64; BANDS]) -> BoundaryExposure {
-        let longest = self.curves.last().expect("at least two curves");
+        let longest = self.at_bands.last().expect("at least two curves");
         let mut worst: Option<(f64, f64, f64)> = None;
         for (k, &a) in band_rms_mps2.iter().enumerate() {
-            let f = band_centre_hz(k);
-            let (t, over) = (self.permitted_h(f, a), a / longest.a_rms_at(f));
+            let limits: Vec<f64> = self.at_bands.iter().map(|c| c[k]).collect();
+            let (t, over) = (self.permitted_between(&limits, a), a / longest[k]);
+            if t.is_nan() {
+                continue;
+            }
             if worst.is_none_or(|(t0, over0, _)| t < t0 || (t == t0 && over > over0)) {
-                worst = Some((t, over, f));
+                worst = Some((t, over, band_centre_hz(k)));
             }
         }
-        let (permitted_h, _, band_hz) = worst.expect("20 bands");
+        let (permitted_h, _, band_hz) = worst.unwrap_or((f64::NAN, f64::NAN, f64::NAN));
         BoundaryExposure {
             permitted_h,
             band_hz,

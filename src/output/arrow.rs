@@ -272,8 +272,8 @@ fn exposure_fields(plan: &Plan) -> Vec<Field> {
 /// The seat's 1/3-octave rms lists, unweighted and `Wk`-weighted, band k at 10^(k/10) Hz.
 pub const BAND_COLUMNS: [&str; 2] = ["seat_band_rms_mps2", "seat_band_wk_rms_mps2"];
 
-/// The exposure the worst band permits (h; 0 above the shortest tabulated time's curve,
-/// infinite below the longest's) and that band's centre frequency (Hz).
+/// The exposure the worst band permits (h; 0 above the shortest tabulated time's curve, the
+/// longest tabulated time at or below its curve) and that band's centre frequency (Hz).
 pub const BOUNDARY_COLUMNS: [&str; 2] = ["exposure_boundary_h", "exposure_boundary_band_hz"];
 
 fn exposure_columns(plan: &Plan, results: &[RunResult], cols: &mut Vec<ArrayRef>) -> Result<()> {

@@ -3,7 +3,7 @@
 //! raises it in a `[limits]` table, e.g. `[limits] max_runs = 1_000_000_000`.
 
 use crate::engine::RunResult;
-use crate::metrics::bands::{BandState, BANDS};
+use crate::metrics::bands::BANDS;
 use crate::metrics::comfort::COMFORT_METRICS;
 use crate::metrics::FLOAT_METRICS;
 use serde::Deserialize;
@@ -214,12 +214,8 @@ impl Size {
 pub fn row_bytes(design_axes: usize, terrain_axes: usize, stations: usize, bands: bool) -> u64 {
     let base =
         8 * (8 + design_axes + terrain_axes + FLOAT_METRICS.len() + COMFORT_METRICS.len() + 2);
-    // Two band lists and the boundary columns, and the bands' filter states in f64.
-    let bands = if bands {
-        8 * (2 * BANDS + 2) + std::mem::size_of::<BandState<f64>>()
-    } else {
-        0
-    };
+    // Two band lists and the boundary columns.
+    let bands = if bands { 8 * (2 * BANDS + 2) } else { 0 };
     let in_plane = if stations > 0 {
         8 * 4 + 8 * stations * (FLOAT_METRICS.len() - 1) + 4 * stations
     } else {

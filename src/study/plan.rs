@@ -824,7 +824,7 @@ impl Plan {
             Some(name) => {
                 let path = file.parent().unwrap_or(std::path::Path::new("")).join(name);
                 // Errors name the study and its key, then the table and what is wrong in it.
-                let (table, sha256) = BoundaryTable::read(&path, "exposure.boundaries")
+                let (table, sha256) = BoundaryTable::read(&path)
                     .map_err(|e| bad(format!("key `exposure.boundaries`: {e}")))?;
                 Some(Boundaries {
                     file: name.clone(),
