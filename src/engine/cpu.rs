@@ -2,14 +2,15 @@
 //! and results are collected in run order, so output is identical for any thread count.
 
 use super::{RunResult, Status};
-use crate::metrics::bands::{BandFilters, BandState, SeatBands};
+use crate::metrics::bands::{BandFilters, BandState, NoBands, SeatBands, SeatSpectrum};
 use crate::metrics::Metrics;
 use crate::model::in_plane::{
     in_plane_advance, in_plane_finish, in_plane_initial_state, InPlaneMetrics, InPlaneParams,
+    InPlaneRunState,
 };
 use crate::model::quarter_car::{
     quarter_car_advance, quarter_car_finish, quarter_car_initial_state, QuarterCarParams, Road,
-    RunEnd,
+    RunEnd, RunState,
 };
 use crate::real::Scalar;
 use crate::study::plan::{DesignState, Plan};
@@ -241,6 +242,51 @@ pub fn run_setup<'a, R: Scalar>(
     })
 }
 
+/// Steps `steps` of a quarter-car run set up by `s`, its seat bands going to `bands`: a
+/// function of its own per sink, so that the two loops are compiled apart.
+#[inline(never)]
+fn quarter_car_steps<R: Scalar>(
+    p: &QuarterCarParams<R>,
+    s: &RunSetup<R>,
+    run: &mut RunState<R>,
+    steps: Range<u32>,
+    bands: &mut impl SeatSpectrum<R>,
+) {
+    quarter_car_advance(
+        p,
+        &s.road,
+        s.dt_s,
+        run,
+        steps,
+        s.steps,
+        s.metrics_from_step,
+        bands,
+        |_, _, _, _| {},
+    )
+}
+
+/// Steps an in-plane run set up by `s` to the end of `steps`, its seat bands going to `bands`
+/// (a function of its own per sink, as [`quarter_car_steps`]).
+#[inline(never)]
+fn in_plane_steps<R: Scalar>(
+    p: &InPlaneParams<R>,
+    s: &RunSetup<R>,
+    run: &mut InPlaneRunState<R>,
+    steps: Range<u32>,
+    bands: &mut impl SeatSpectrum<R>,
+) {
+    in_plane_advance(
+        p,
+        &s.road,
+        s.dt_s,
+        run,
+        steps.end,
+        s.metrics_from_step,
+        bands,
+        |_, _, _| {},
+    )
+}
+
 /// Simulates design `design_id` over terrain case `terrain_id` at any speed (the plan's runs
 /// and the extra passes of a ride-limited-speed search alike).
 pub fn run_at_speed<R: Scalar>(
@@ -273,22 +319,20 @@ pub fn run_at_speed_until<R: Scalar>(
         (Some(p), _) => {
             let mut run = quarter_car_initial_state(p);
             let mut band_state = BandState::default();
-            let done = advance_until(s.steps, stop, |steps| {
-                quarter_car_advance(
-                    p,
-                    &s.road,
-                    s.dt_s,
-                    &mut run,
-                    steps,
-                    s.steps,
-                    s.metrics_from_step,
-                    s.bands.map(|filters| SeatBands {
+            let done = match s.bands {
+                Some(filters) => {
+                    let mut bands = SeatBands {
                         filters,
                         state: &mut band_state,
-                    }),
-                    |_, _, _, _| {},
-                )
-            });
+                    };
+                    advance_until(s.steps, stop, |steps| {
+                        quarter_car_steps(p, &s, &mut run, steps, &mut bands)
+                    })
+                }
+                None => advance_until(s.steps, stop, |steps| {
+                    quarter_car_steps(p, &s, &mut run, steps, &mut NoBands)
+                }),
+            };
             done.then(|| {
                 let (end, mut m) = quarter_car_finish(p, &run, 0);
                 m.bands = s.bands.map(|_| band_state.finish(0));
@@ -298,21 +342,20 @@ pub fn run_at_speed_until<R: Scalar>(
         (None, Some(p)) => {
             let mut run = in_plane_initial_state(p);
             let mut band_state = BandState::default();
-            let done = advance_until(s.steps, stop, |steps| {
-                in_plane_advance(
-                    p,
-                    &s.road,
-                    s.dt_s,
-                    &mut run,
-                    steps.end,
-                    s.metrics_from_step,
-                    s.bands.map(|filters| SeatBands {
+            let done = match s.bands {
+                Some(filters) => {
+                    let mut bands = SeatBands {
                         filters,
                         state: &mut band_state,
-                    }),
-                    |_, _, _| {},
-                )
-            });
+                    };
+                    advance_until(s.steps, stop, |steps| {
+                        in_plane_steps(p, &s, &mut run, steps, &mut bands)
+                    })
+                }
+                None => advance_until(s.steps, stop, |steps| {
+                    in_plane_steps(p, &s, &mut run, steps, &mut NoBands)
+                }),
+            };
             done.then(|| {
                 let (end, mut m) = in_plane_finish(p, &run);
                 m.bands = s.bands.map(|_| band_state.finish(0));

@@ -5,13 +5,13 @@
 
 use super::cpu::{advance_until, never, run_result, Prepared, Stop};
 use super::RunResult;
-use crate::metrics::bands::{BandFilters, BandState, SeatBands};
+use crate::metrics::bands::{BandFilters, BandState, NoBands, SeatBands, SeatSpectrum};
 use crate::metrics::comfort::{ComfortFilters, OnePole, Svf};
 use crate::model::control::ControlParams;
 use crate::model::hsu::HsuParams;
 use crate::model::quarter_car::{
     quarter_car_advance, quarter_car_finish, quarter_car_initial_state, LaneRoads,
-    QuarterCarParams, Road,
+    QuarterCarParams, Road, RunState,
 };
 use crate::real::{F32x8, U32x8, LANES};
 use crate::study::plan::{DesignState, Plan};
@@ -183,6 +183,31 @@ fn group_key(j: &Job) -> (u32, u32, u32, u32, u32, u32, u32) {
 
 /// Integrates up to eight jobs together; returns (slot, result) for each, or None if `stop`
 /// asked between chunks of steps.
+/// Steps a lane group over `steps` (each lane to its end, metrics from its first sampled
+/// step), its seat bands going to `bands`.
+#[inline(always)]
+fn lane_steps(
+    p: &QuarterCarParams<F32x8>,
+    roads: &LaneRoads,
+    dt_s: F32x8,
+    run: &mut RunState<F32x8>,
+    steps: Range<u32>,
+    (step_end, metrics_from): (U32x8, U32x8),
+    bands: &mut impl SeatSpectrum<F32x8>,
+) {
+    quarter_car_advance(
+        p,
+        roads,
+        dt_s,
+        run,
+        steps,
+        step_end,
+        metrics_from,
+        bands,
+        |_, _, _, _| {},
+    )
+}
+
 #[inline(always)]
 fn run_group(plan: &Plan, jobs: &[&Job], stop: Stop) -> Option<Vec<(usize, RunResult)>> {
     let lane = |i: usize| jobs[i.min(jobs.len() - 1)];
@@ -208,22 +233,37 @@ fn run_group(plan: &Plan, jobs: &[&Job], stop: Stop) -> Option<Vec<(usize, RunRe
         gather_bands(&filters)
     });
     let mut band_state = BandState::default();
-    let done = advance_until(until, stop, |steps| {
-        quarter_car_advance(
-            &p,
-            &roads,
-            dt_s,
-            &mut run,
-            steps,
-            step_end,
-            metrics_from,
-            bands.as_ref().map(|filters| SeatBands {
+    // One loop per kind of band sink, so that runs without bands carry no band code.
+    let done = match &bands {
+        Some(filters) => {
+            let mut sink = SeatBands {
                 filters,
                 state: &mut band_state,
-            }),
-            |_, _, _, _| {},
-        )
-    });
+            };
+            advance_until(until, stop, |steps| {
+                lane_steps(
+                    &p,
+                    &roads,
+                    dt_s,
+                    &mut run,
+                    steps,
+                    (step_end, metrics_from),
+                    &mut sink,
+                )
+            })
+        }
+        None => advance_until(until, stop, |steps| {
+            lane_steps(
+                &p,
+                &roads,
+                dt_s,
+                &mut run,
+                steps,
+                (step_end, metrics_from),
+                &mut NoBands,
+            )
+        }),
+    };
     if !done {
         return None;
     }

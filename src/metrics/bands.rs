@@ -108,6 +108,28 @@ pub struct SeatBands<'a, R: Real> {
     pub state: &'a mut BandState<R>,
 }
 
+/// Where a model's step loop hands the seat acceleration and its a_w: the bands, or nowhere.
+/// A type apiece, so that the loop of a run without bands carries no band code at all.
+pub trait SeatSpectrum<R: Real> {
+    fn sample(&mut self, accel_mps2: R, aw_mps2: R, active: R::Mask, sampled: R::Mask);
+}
+
+/// No seat bands.
+pub struct NoBands;
+
+impl<R: Real> SeatSpectrum<R> for NoBands {
+    #[inline(always)]
+    fn sample(&mut self, _: R, _: R, _: R::Mask, _: R::Mask) {}
+}
+
+impl<R: Real> SeatSpectrum<R> for SeatBands<'_, R> {
+    #[inline(always)]
+    fn sample(&mut self, accel_mps2: R, aw_mps2: R, active: R::Mask, sampled: R::Mask) {
+        self.state
+            .bands_sample(self.filters, accel_mps2, aw_mps2, active, sampled);
+    }
+}
+
 /// The seat's 1/3-octave rms, band k at [`band_centre_hz`]`(k)`, m/s².
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BandMetrics {

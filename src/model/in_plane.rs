@@ -8,7 +8,7 @@
 //! terrain at x(t) − (a_1 − a_i). Wheel motion is vertical (the arm's arc is neglected) and
 //! track tension is neglected. The driver's seat at a_d sees z̈ + a_d θ̈.
 
-use crate::metrics::bands::{BandMetrics, SeatBands};
+use crate::metrics::bands::{BandMetrics, NoBands, SeatSpectrum};
 use crate::metrics::comfort::{ComfortFilters, ComfortMetrics, ComfortState};
 use crate::metrics::{Accumulator, Metrics};
 use crate::model::control::{
@@ -555,7 +555,7 @@ pub fn in_plane_advance<R: Scalar>(
     run: &mut InPlaneRunState<R>,
     step_end: u32,
     metrics_from_step: u32,
-    mut bands: Option<SeatBands<'_, R>>,
+    bands: &mut impl SeatSpectrum<R>,
     mut observe: impl FnMut(u32, &InPlaneState<R>, &InPlaneOutputs<R>),
 ) {
     let n = p.stations as usize;
@@ -591,15 +591,7 @@ pub fn in_plane_advance<R: Scalar>(
             true,
             step >= metrics_from_step,
         );
-        if let Some(b) = bands.as_mut() {
-            b.state.bands_sample(
-                b.filters,
-                out.seat_accel_mps2,
-                aw,
-                true,
-                step >= metrics_from_step,
-            );
-        }
+        bands.sample(out.seat_accel_mps2, aw, true, step >= metrics_from_step);
         if step >= metrics_from_step {
             run.seat.sample(
                 out.seat_accel_mps2,
@@ -688,7 +680,7 @@ pub fn simulate_in_plane<R: Scalar>(
         &mut run,
         steps,
         metrics_from_step,
-        None,
+        &mut NoBands,
         observe,
     );
     in_plane_finish(p, &run)

@@ -4,7 +4,7 @@
 //! m_s z̈_s = F_u − m_s g,  m_u z̈_u = F_c − F_u − m_u g,
 //! F_c = max(0, k_t (z_r − z_u + d_t) + c_t (ż_r − ż_u)), δ = δ_static + z_u − z_s.
 
-use crate::metrics::bands::SeatBands;
+use crate::metrics::bands::{NoBands, SeatSpectrum};
 use crate::metrics::comfort::{ComfortFilters, ComfortState};
 use crate::metrics::{Accumulator, Metrics, Sample};
 use crate::model::control::{
@@ -453,8 +453,8 @@ pub fn quarter_car_initial_state<R: Real>(p: &QuarterCarParams<R>) -> RunState<R
 /// Advances a run over steps `first..until` (the step counter is shared by all lanes), lane by
 /// lane up to its `step_end` or until it diverges: per step, the controller update, the RK4
 /// step, the metrics sample from `metrics_from_step` on, and `observe(step, state, outputs,
-/// valve command)` for traces; with `bands`, the seat's 1/3-octave filters after the comfort
-/// filters. A lane that has ended keeps its state and metrics.
+/// valve command)` for traces; `bands` takes the seat's acceleration and a_w after the comfort
+/// filters ([`NoBands`] when the study has none). A lane that has ended keeps its state and metrics.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn quarter_car_advance<R: Real>(
@@ -465,7 +465,7 @@ pub fn quarter_car_advance<R: Real>(
     steps: std::ops::Range<u32>,
     step_end: R::Count,
     metrics_from_step: R::Count,
-    mut bands: Option<SeatBands<'_, R>>,
+    bands: &mut impl SeatSpectrum<R>,
     mut observe: impl FnMut(u32, &QuarterCarState<R>, &QuarterCarOutputs<R>, R),
 ) {
     let static_contact_n = p.static_contact_force_n();
@@ -505,10 +505,7 @@ pub fn quarter_car_advance<R: Real>(
         let aw = run
             .comfort
             .comfort_sample(&p.comfort, out.hull_accel_mps2, active, sampled);
-        if let Some(b) = bands.as_mut() {
-            b.state
-                .bands_sample(b.filters, out.hull_accel_mps2, aw, active, sampled);
-        }
+        bands.sample(out.hull_accel_mps2, aw, active, sampled);
         run.hull_accel_mps2 = out.hull_accel_mps2;
         let finite = next.hull_z_m.is_finite()
             & next.hull_v_mps.is_finite()
@@ -563,7 +560,7 @@ pub fn simulate_quarter_car<R: Scalar>(
         0..steps,
         steps,
         metrics_from_step,
-        None,
+        &mut NoBands,
         observe,
     );
     quarter_car_finish(p, &run, 0)
