@@ -212,7 +212,8 @@ pub fn ride_limits<R: CpuPrecision>(
     tolerance_kmh: f64,
 ) -> Vec<RideLimit> {
     let threshold = target.threshold();
-    let prepared = Prepared::<R>::new(plan);
+    // The search reads no spectrum: its runs go without the seat bands.
+    let prepared = Prepared::<R>::with_bands(plan, false);
     let results = run_range(plan, &prepared, 0..plan.runs());
     let mut order: Vec<usize> = (0..plan.speeds_kmh.len()).collect();
     order.sort_by(|&a, &b| plan.speeds_kmh[a].total_cmp(&plan.speeds_kmh[b]));

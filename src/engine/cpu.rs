@@ -33,6 +33,12 @@ pub struct Prepared<R> {
 
 impl<R: Scalar> Prepared<R> {
     pub fn new(plan: &Plan) -> Self {
+        Prepared::with_bands(plan, plan.study.exposure.bands_on())
+    }
+
+    /// The plan made ready with or without the seat's band filters (`bands` false for work
+    /// that reads no spectrum, such as a ride-limit search).
+    pub fn with_bands(plan: &Plan, bands: bool) -> Self {
         let ready = |d: &crate::study::plan::Design| match &d.state {
             DesignState::Ready(model, _) => Some(model.clone()),
             _ => None,
@@ -69,7 +75,7 @@ impl<R: Scalar> Prepared<R> {
             .collect();
         // The filters depend on the step alone: one set per distinct step, shared.
         let mut by_step: HashMap<u64, Arc<BandFilters<R>>> = HashMap::new();
-        let bands = if plan.study.exposure.bands_on() {
+        let bands = if bands {
             plan.designs
                 .iter()
                 .map(|d| match &d.state {
@@ -92,6 +98,11 @@ impl<R: Scalar> Prepared<R> {
             profiles,
             bands,
         }
+    }
+
+    /// Whether the runs carry the seat's band filters.
+    pub fn has_bands(&self) -> bool {
+        !self.bands.is_empty()
     }
 
     /// The 1/3-octave filters of a ready design (None when the study has no bands).

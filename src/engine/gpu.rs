@@ -459,7 +459,7 @@ impl GpuEngine {
         runs: Range<u64>,
         stop: &dyn Fn() -> bool,
     ) -> Result<Vec<RunResult>, GpuError> {
-        let bands = plan.study.exposure.bands_on();
+        let bands = prepared.has_bands();
         match plan.model() {
             ModelKind::QuarterCar => {
                 let pipeline = self.pipeline(
@@ -522,7 +522,7 @@ impl GpuEngine {
         }
         // Per run: a band state, and at most one design's band filters (a batch holds no more
         // designs than runs).
-        let band_bytes = if plan.study.exposure.bands_on() {
+        let band_bytes = if prepared.has_bands() {
             std::mem::size_of::<BandState<f32>>().max(std::mem::size_of::<BandFilters<f32>>())
         } else {
             0
@@ -560,7 +560,7 @@ impl GpuEngine {
             .collect();
         // The band buffers: one filter set per design and one state per run, or one-element
         // placeholders when the study has no bands (the pipeline never reads them then).
-        let bands = plan.study.exposure.bands_on();
+        let bands = prepared.has_bands();
         let band_filters: Vec<BandFilters<f32>> = if bands {
             (first_design..=last_design)
                 .map(|d| {
