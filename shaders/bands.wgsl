@@ -14,8 +14,9 @@ struct BandState {
     samples: u32,
 }
 
-// Whether the runs carry band filters (`[exposure] bands`): the engine sets it per pipeline, and
-// binds one-element placeholders to the two band buffers when it is false.
+// Whether the runs carry band filters (`[exposure] bands`): the engine sets it per pipeline.
+// Every pipeline shares one bind-group layout, so when it is false the two band buffers hold one
+// zeroed element each, which the pipeline never reads.
 override SEAT_BANDS: bool = false;
 
 @group(0) @binding(5) var<storage, read> band_filters: array<BandFilters>;

@@ -12,7 +12,7 @@ use crate::model::quarter_car::{
     quarter_car_advance, quarter_car_finish, quarter_car_initial_state, QuarterCarParams, Road,
     RunEnd, RunState,
 };
-use crate::real::Scalar;
+use crate::real::{Real, Scalar};
 use crate::study::plan::{DesignState, Plan};
 use crate::study::spec::ModelKind;
 use crate::terrain::Profile;
@@ -253,49 +253,79 @@ pub fn run_setup<'a, R: Scalar>(
     })
 }
 
-/// Steps `steps` of a quarter-car run set up by `s`, its seat bands going to `bands`: a
-/// function of its own per sink, so that the two loops are compiled apart.
-#[inline(never)]
-fn quarter_car_steps<R: Scalar>(
-    p: &QuarterCarParams<R>,
-    s: &RunSetup<R>,
-    run: &mut RunState<R>,
-    steps: Range<u32>,
-    bands: &mut impl SeatSpectrum<R>,
-) {
-    quarter_car_advance(
-        p,
-        &s.road,
-        s.dt_s,
-        run,
-        steps,
-        s.steps,
-        s.metrics_from_step,
-        bands,
-        |_, _, _, _| {},
-    )
+/// A run (or a lane group) that integrates any range of steps, handing the seat's acceleration
+/// and a_w to a band sink.
+pub trait Steps<R: Real> {
+    fn steps(&mut self, steps: Range<u32>, bands: &mut impl SeatSpectrum<R>);
 }
 
-/// Steps an in-plane run set up by `s` to the end of `steps`, its seat bands going to `bands`
-/// (a function of its own per sink, as [`quarter_car_steps`]).
-#[inline(never)]
-fn in_plane_steps<R: Scalar>(
-    p: &InPlaneParams<R>,
-    s: &RunSetup<R>,
-    run: &mut InPlaneRunState<R>,
-    steps: Range<u32>,
-    bands: &mut impl SeatSpectrum<R>,
-) {
-    in_plane_advance(
-        p,
-        &s.road,
-        s.dt_s,
-        run,
-        steps.end,
-        s.metrics_from_step,
-        bands,
-        |_, _, _| {},
-    )
+/// Integrates `run` over `0..total` in stop-checked chunks ([`advance_until`]) with the bands of
+/// `filters` summed into `state`, or with none: one loop per kind of sink, so that a run without
+/// bands carries no band code. False when it stopped.
+pub fn advance_with_bands<R: Real>(
+    run: &mut impl Steps<R>,
+    total: u32,
+    stop: Stop,
+    filters: Option<&BandFilters<R>>,
+    state: &mut BandState<R>,
+) -> bool {
+    match filters {
+        Some(filters) => {
+            let mut sink = SeatBands { filters, state };
+            advance_until(total, stop, |steps| run.steps(steps, &mut sink))
+        }
+        None => advance_until(total, stop, |steps| run.steps(steps, &mut NoBands)),
+    }
+}
+
+/// A quarter-car run set up by `s`.
+struct QuarterCarRun<'a, R: Scalar> {
+    p: &'a QuarterCarParams<R>,
+    s: &'a RunSetup<'a, R>,
+    run: RunState<R>,
+}
+
+impl<R: Scalar> Steps<R> for QuarterCarRun<'_, R> {
+    // A function of its own per sink, so that the two loops are compiled apart.
+    #[inline(never)]
+    fn steps(&mut self, steps: Range<u32>, bands: &mut impl SeatSpectrum<R>) {
+        let s = self.s;
+        quarter_car_advance(
+            self.p,
+            &s.road,
+            s.dt_s,
+            &mut self.run,
+            steps,
+            s.steps,
+            s.metrics_from_step,
+            bands,
+            |_, _, _, _| {},
+        )
+    }
+}
+
+/// An in-plane run set up by `s`.
+struct InPlaneRun<'a, R: Scalar> {
+    p: &'a InPlaneParams<R>,
+    s: &'a RunSetup<'a, R>,
+    run: InPlaneRunState<R>,
+}
+
+impl<R: Scalar> Steps<R> for InPlaneRun<'_, R> {
+    #[inline(never)]
+    fn steps(&mut self, steps: Range<u32>, bands: &mut impl SeatSpectrum<R>) {
+        let s = self.s;
+        in_plane_advance(
+            self.p,
+            &s.road,
+            s.dt_s,
+            &mut self.run,
+            steps.end,
+            s.metrics_from_step,
+            bands,
+            |_, _, _| {},
+        )
+    }
 }
 
 /// Simulates design `design_id` over terrain case `terrain_id` at any speed (the plan's runs
@@ -328,47 +358,29 @@ pub fn run_at_speed_until<R: Scalar>(
         prepared.in_plane_design(design_id),
     ) {
         (Some(p), _) => {
-            let mut run = quarter_car_initial_state(p);
-            let mut band_state = BandState::default();
-            let done = match s.bands {
-                Some(filters) => {
-                    let mut bands = SeatBands {
-                        filters,
-                        state: &mut band_state,
-                    };
-                    advance_until(s.steps, stop, |steps| {
-                        quarter_car_steps(p, &s, &mut run, steps, &mut bands)
-                    })
-                }
-                None => advance_until(s.steps, stop, |steps| {
-                    quarter_car_steps(p, &s, &mut run, steps, &mut NoBands)
-                }),
+            let mut r = QuarterCarRun {
+                p,
+                s: &s,
+                run: quarter_car_initial_state(p),
             };
+            let mut band_state = BandState::default();
+            let done = advance_with_bands(&mut r, s.steps, stop, s.bands, &mut band_state);
             done.then(|| {
-                let (end, mut m) = quarter_car_finish(p, &run, 0);
+                let (end, mut m) = quarter_car_finish(p, &r.run, 0);
                 m.bands = s.bands.map(|_| band_state.finish(0));
                 run_result(plan, design_id, Some((end, m)), s.steps)
             })
         }
         (None, Some(p)) => {
-            let mut run = in_plane_initial_state(p);
-            let mut band_state = BandState::default();
-            let done = match s.bands {
-                Some(filters) => {
-                    let mut bands = SeatBands {
-                        filters,
-                        state: &mut band_state,
-                    };
-                    advance_until(s.steps, stop, |steps| {
-                        in_plane_steps(p, &s, &mut run, steps, &mut bands)
-                    })
-                }
-                None => advance_until(s.steps, stop, |steps| {
-                    in_plane_steps(p, &s, &mut run, steps, &mut NoBands)
-                }),
+            let mut r = InPlaneRun {
+                p,
+                s: &s,
+                run: in_plane_initial_state(p),
             };
+            let mut band_state = BandState::default();
+            let done = advance_with_bands(&mut r, s.steps, stop, s.bands, &mut band_state);
             done.then(|| {
-                let (end, mut m) = in_plane_finish(p, &run);
+                let (end, mut m) = in_plane_finish(p, &r.run);
                 m.bands = s.bands.map(|_| band_state.finish(0));
                 in_plane_result(plan, end, m, s.steps)
             })

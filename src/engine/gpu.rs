@@ -558,8 +558,9 @@ impl GpuEngine {
                     .unwrap_or_else(bytemuck::Zeroable::zeroed)
             })
             .collect();
-        // The band buffers: one filter set per design and one state per run, or one-element
-        // placeholders when the study has no bands (the pipeline never reads them then).
+        // The band buffers: one filter set per design and one state per run. Every pipeline
+        // shares one bind-group layout with bindings 5 and 6, so a study without bands binds
+        // one zeroed element to each; its pipeline (SEAT_BANDS false) never reads them.
         let bands = prepared.has_bands();
         let band_filters: Vec<BandFilters<f32>> = if bands {
             (first_design..=last_design)

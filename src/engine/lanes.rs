@@ -3,9 +3,9 @@
 //! share their discrete settings (law, actuator, spring and damper kind, PID sampling) are
 //! grouped eight at a time; every lane computes exactly what the scalar f32 engine computes.
 
-use super::cpu::{advance_until, never, run_result, Prepared, Stop};
+use super::cpu::{advance_with_bands, never, run_result, Prepared, Steps, Stop};
 use super::RunResult;
-use crate::metrics::bands::{BandFilters, BandState, NoBands, SeatBands, SeatSpectrum};
+use crate::metrics::bands::{BandFilters, BandState, SeatSpectrum};
 use crate::metrics::comfort::{ComfortFilters, OnePole, Svf};
 use crate::model::control::ControlParams;
 use crate::model::hsu::HsuParams;
@@ -183,29 +183,33 @@ fn group_key(j: &Job) -> (u32, u32, u32, u32, u32, u32, u32) {
 
 /// Integrates up to eight jobs together; returns (slot, result) for each, or None if `stop`
 /// asked between chunks of steps.
-/// Steps a lane group over `steps` (each lane to its end, metrics from its first sampled
-/// step), its seat bands going to `bands`.
-#[inline(always)]
-fn lane_steps(
-    p: &QuarterCarParams<F32x8>,
-    roads: &LaneRoads,
+/// A group of eight quarter-car runs, each stepped to its own end, its metrics from its own
+/// first sampled step.
+struct LaneGroup<'a> {
+    p: &'a QuarterCarParams<F32x8>,
+    roads: &'a LaneRoads<'a>,
     dt_s: F32x8,
-    run: &mut RunState<F32x8>,
-    steps: Range<u32>,
-    (step_end, metrics_from): (U32x8, U32x8),
-    bands: &mut impl SeatSpectrum<F32x8>,
-) {
-    quarter_car_advance(
-        p,
-        roads,
-        dt_s,
-        run,
-        steps,
-        step_end,
-        metrics_from,
-        bands,
-        |_, _, _, _| {},
-    )
+    run: RunState<F32x8>,
+    step_end: U32x8,
+    metrics_from: U32x8,
+}
+
+impl Steps<F32x8> for LaneGroup<'_> {
+    // Inlined into the caller compiled for AVX2.
+    #[inline(always)]
+    fn steps(&mut self, steps: Range<u32>, bands: &mut impl SeatSpectrum<F32x8>) {
+        quarter_car_advance(
+            self.p,
+            self.roads,
+            self.dt_s,
+            &mut self.run,
+            steps,
+            self.step_end,
+            self.metrics_from,
+            bands,
+            |_, _, _, _| {},
+        )
+    }
 }
 
 #[inline(always)]
@@ -225,45 +229,22 @@ fn run_group(plan: &Plan, jobs: &[&Job], stop: Stop) -> Option<Vec<(usize, RunRe
     }));
     let metrics_from = U32x8(std::array::from_fn(|i| lane(i).metrics_from_step));
     let until = step_end.0.iter().copied().max().unwrap_or(0);
-    let mut run = quarter_car_initial_state(&p);
     // A plan's runs all have bands or none.
     let bands: Option<BandFilters<F32x8>> = jobs[0].bands.map(|_| {
         let filters: [&BandFilters<f32>; LANES] =
             std::array::from_fn(|i| lane(i).bands.expect("every run of the plan has bands"));
         gather_bands(&filters)
     });
-    let mut band_state = BandState::default();
-    // One loop per kind of band sink, so that runs without bands carry no band code.
-    let done = match &bands {
-        Some(filters) => {
-            let mut sink = SeatBands {
-                filters,
-                state: &mut band_state,
-            };
-            advance_until(until, stop, |steps| {
-                lane_steps(
-                    &p,
-                    &roads,
-                    dt_s,
-                    &mut run,
-                    steps,
-                    (step_end, metrics_from),
-                    &mut sink,
-                )
-            })
-        }
-        None => advance_until(until, stop, |steps| {
-            lane_steps(
-                &p,
-                &roads,
-                dt_s,
-                &mut run,
-                steps,
-                (step_end, metrics_from),
-                &mut NoBands,
-            )
-        }),
+    let mut group = LaneGroup {
+        p: &p,
+        roads: &roads,
+        dt_s,
+        run: quarter_car_initial_state(&p),
+        step_end,
+        metrics_from,
     };
+    let mut band_state = BandState::default();
+    let done = advance_with_bands(&mut group, until, stop, bands.as_ref(), &mut band_state);
     if !done {
         return None;
     }
@@ -271,7 +252,7 @@ fn run_group(plan: &Plan, jobs: &[&Job], stop: Stop) -> Option<Vec<(usize, RunRe
         .iter()
         .enumerate()
         .map(|(i, j)| {
-            let (end, mut m) = quarter_car_finish(&p, &run, i);
+            let (end, mut m) = quarter_car_finish(&p, &group.run, i);
             m.bands = bands.as_ref().map(|_| band_state.finish(i));
             (
                 j.slot,
