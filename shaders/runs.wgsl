@@ -3,7 +3,7 @@
 
 struct RunSpec {
     design: u32,
-    road: Road,
+    road: BankRoad,
     dt_s: f32,
     steps: u32,
     metrics_from_step: u32,

@@ -1,14 +1,14 @@
 // Terrain lookup: twin of src/terrain/mod.rs `terrain_sample`. Profiles live one after the
 // other in the bank `terrain_bank` (declared by the entry point); a road names its slice.
 
-struct Road {
+struct BankRoad {
     offset: u32,
     len: u32,
     cells_per_m: f32,
     speed_mps: f32,
 }
 
-fn terrain_sample(road: Road, x_m: f32) -> vec2<f32> {
+fn terrain_sample(road: BankRoad, x_m: f32) -> vec2<f32> {
     let last = road.len - 1u;
     let cell = max(x_m * road.cells_per_m, 0.0);
     if (cell >= f32(last)) {

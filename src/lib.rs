@@ -5,6 +5,7 @@ pub mod analysis;
 pub mod bench;
 pub mod engine;
 pub mod error;
+pub mod layout;
 pub mod metrics;
 pub mod model;
 pub mod output;

@@ -1,5 +1,5 @@
 //! The number types the model is generic over: `f32` (the GPU's precision), `f64` (the
-//! reference), and [`F32x8`], eight f32 runs side by side so that the compiler vectorises the
+//! reference), and [`F32xN`], N f32 runs side by side (8 for AVX2, 16 for AVX-512) so that the compiler vectorises the
 //! CPU engine across runs. One source serves all three, as rapier does for f32/f64: value
 //! comparisons give a [`Real::Mask`] and branches are [`Real::select`]s, so a lane computes
 //! exactly what the scalar f32 model computes.
@@ -7,7 +7,7 @@
 use std::fmt::Debug;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
-/// Per-lane booleans: `bool` for scalars, one flag per lane for [`F32x8`].
+/// Per-lane booleans: `bool` for scalars, one flag per lane for [`F32xN`].
 pub trait Mask:
     Copy + Debug + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self>
 {
@@ -17,7 +17,7 @@ pub trait Mask:
     fn lane(self, i: usize) -> bool;
 }
 
-/// Per-lane counters: `u32` for scalars (the shaders' u32), one per lane for [`F32x8`].
+/// Per-lane counters: `u32` for scalars (the shaders' u32), one per lane for [`F32xN`].
 pub trait Count: Copy + Debug + Default + Send + Sync + 'static {
     type Mask: Mask;
     fn splat(v: u32) -> Self;
@@ -212,60 +212,86 @@ pub trait Scalar: Real<Mask = bool, Count = u32> {}
 impl Scalar for f32 {}
 impl Scalar for f64 {}
 
-/// Number of runs in one [`F32x8`].
+/// Lanes of the eight-wide group (one AVX2 register of f32).
 pub const LANES: usize = 8;
 
-/// Eight f32 lanes, each an independent run; every operation is lane by lane.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct F32x8(pub [f32; LANES]);
+/// Lanes of the sixteen-wide group (one AVX-512 register of f32).
+pub const WIDE_LANES: usize = 16;
 
-/// A flag per lane of [`F32x8`], as all-ones or zero words (what vector compares produce).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct M32x8(pub [u32; LANES]);
-
-/// A counter per lane of [`F32x8`].
+/// N f32 lanes, each an independent run; every operation is lane by lane.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct U32x8(pub [u32; LANES]);
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct F32xN<const N: usize>(pub [f32; N]);
+
+/// A flag per lane of [`F32xN`], as all-ones or zero words (what vector compares produce).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct M32xN<const N: usize>(pub [u32; N]);
+
+/// A counter per lane of [`F32xN`].
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct U32xN<const N: usize>(pub [u32; N]);
+
+/// Eight runs side by side.
+pub type F32x8 = F32xN<LANES>;
+/// Sixteen runs side by side.
+pub type F32x16 = F32xN<WIDE_LANES>;
+
+impl<const N: usize> Default for F32xN<N> {
+    fn default() -> Self {
+        F32xN([0.0; N])
+    }
+}
+
+impl<const N: usize> Default for M32xN<N> {
+    fn default() -> Self {
+        M32xN([0; N])
+    }
+}
+
+impl<const N: usize> Default for U32xN<N> {
+    fn default() -> Self {
+        U32xN([0; N])
+    }
+}
 
 #[inline(always)]
-fn lanes<U>(f: impl Fn(usize) -> U) -> [U; LANES] {
+fn lanes<U, const N: usize>(f: impl Fn(usize) -> U) -> [U; N] {
     std::array::from_fn(f)
 }
 
 macro_rules! lane_binop {
-    ($tr:ident, $m:ident, $ty:ty, $op:tt) => {
-        impl std::ops::$tr for $ty {
-            type Output = $ty;
+    ($tr:ident, $m:ident, $ty:ident, $op:tt) => {
+        impl<const N: usize> std::ops::$tr for $ty<N> {
+            type Output = $ty<N>;
             #[inline(always)]
-            fn $m(self, o: $ty) -> $ty {
+            fn $m(self, o: $ty<N>) -> $ty<N> {
                 Self(lanes(|i| self.0[i] $op o.0[i]))
             }
         }
     };
 }
 
-lane_binop!(Add, add, F32x8, +);
-lane_binop!(Sub, sub, F32x8, -);
-lane_binop!(Mul, mul, F32x8, *);
-lane_binop!(Div, div, F32x8, /);
-lane_binop!(BitAnd, bitand, M32x8, &);
-lane_binop!(BitOr, bitor, M32x8, |);
+lane_binop!(Add, add, F32xN, +);
+lane_binop!(Sub, sub, F32xN, -);
+lane_binop!(Mul, mul, F32xN, *);
+lane_binop!(Div, div, F32xN, /);
+lane_binop!(BitAnd, bitand, M32xN, &);
+lane_binop!(BitOr, bitor, M32xN, |);
 
-impl Neg for F32x8 {
-    type Output = F32x8;
+impl<const N: usize> Neg for F32xN<N> {
+    type Output = F32xN<N>;
     #[inline(always)]
-    fn neg(self) -> F32x8 {
-        F32x8(lanes(|i| -self.0[i]))
+    fn neg(self) -> F32xN<N> {
+        F32xN(lanes(|i| -self.0[i]))
     }
 }
 
-impl Not for M32x8 {
-    type Output = M32x8;
+impl<const N: usize> Not for M32xN<N> {
+    type Output = M32xN<N>;
     #[inline(always)]
-    fn not(self) -> M32x8 {
-        M32x8(lanes(|i| !self.0[i]))
+    fn not(self) -> M32xN<N> {
+        M32xN(lanes(|i| !self.0[i]))
     }
 }
 
@@ -274,10 +300,10 @@ fn flag(b: bool) -> u32 {
     (b as u32).wrapping_neg()
 }
 
-impl Mask for M32x8 {
+impl<const N: usize> Mask for M32xN<N> {
     #[inline(always)]
     fn splat(v: bool) -> Self {
-        M32x8([flag(v); LANES])
+        M32xN([flag(v); N])
     }
     #[inline(always)]
     fn any(self) -> bool {
@@ -289,27 +315,27 @@ impl Mask for M32x8 {
     }
 }
 
-impl Count for U32x8 {
-    type Mask = M32x8;
+impl<const N: usize> Count for U32xN<N> {
+    type Mask = M32xN<N>;
     #[inline(always)]
     fn splat(v: u32) -> Self {
-        U32x8([v; LANES])
+        U32xN([v; N])
     }
     #[inline(always)]
-    fn increment(self, m: M32x8) -> Self {
-        U32x8(lanes(|i| self.0[i] + (m.0[i] & 1)))
+    fn increment(self, m: M32xN<N>) -> Self {
+        U32xN(lanes(|i| self.0[i] + (m.0[i] & 1)))
     }
     #[inline(always)]
-    fn select(m: M32x8, a: Self, b: Self) -> Self {
-        U32x8(lanes(|i| (a.0[i] & m.0[i]) | (b.0[i] & !m.0[i])))
+    fn select(m: M32xN<N>, a: Self, b: Self) -> Self {
+        U32xN(lanes(|i| (a.0[i] & m.0[i]) | (b.0[i] & !m.0[i])))
     }
     #[inline(always)]
-    fn nonzero(self) -> M32x8 {
-        M32x8(lanes(|i| flag(self.0[i] != 0)))
+    fn nonzero(self) -> M32xN<N> {
+        M32xN(lanes(|i| flag(self.0[i] != 0)))
     }
     #[inline(always)]
-    fn above(self, step: u32) -> M32x8 {
-        M32x8(lanes(|i| flag(step < self.0[i])))
+    fn above(self, step: u32) -> M32xN<N> {
+        M32xN(lanes(|i| flag(step < self.0[i])))
     }
     #[inline(always)]
     fn lane(self, i: usize) -> u32 {
@@ -317,15 +343,15 @@ impl Count for U32x8 {
     }
 }
 
-impl Real for F32x8 {
-    type Mask = M32x8;
-    type Count = U32x8;
-    const ZERO: Self = F32x8([0.0; LANES]);
-    const ONE: Self = F32x8([1.0; LANES]);
+impl<const N: usize> Real for F32xN<N> {
+    type Mask = M32xN<N>;
+    type Count = U32xN<N>;
+    const ZERO: Self = F32xN([0.0; N]);
+    const ONE: Self = F32xN([1.0; N]);
     const NAME: &'static str = "f32";
     #[inline(always)]
     fn from_f64(v: f64) -> Self {
-        F32x8([v as f32; LANES])
+        F32xN([v as f32; N])
     }
     #[inline(always)]
     fn lane(self, i: usize) -> f64 {
@@ -333,54 +359,56 @@ impl Real for F32x8 {
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        F32x8(lanes(|i| self.0[i].sqrt()))
+        F32xN(lanes(|i| self.0[i].sqrt()))
     }
     #[inline(always)]
     fn abs(self) -> Self {
-        F32x8(lanes(|i| self.0[i].abs()))
+        F32xN(lanes(|i| self.0[i].abs()))
     }
     #[inline(always)]
     fn model_pow(self, e: Self) -> Self {
-        F32x8(lanes(|i| model_pow_f32(self.0[i], e.0[i])))
+        F32xN(lanes(|i| model_pow_f32(self.0[i], e.0[i])))
     }
     #[inline(always)]
     fn model_tanh(self) -> Self {
-        F32x8(lanes(|i| model_tanh_f32(self.0[i])))
+        F32xN(lanes(|i| model_tanh_f32(self.0[i])))
     }
     #[inline(always)]
     fn floor(self) -> Self {
-        F32x8(lanes(|i| self.0[i].floor()))
+        F32xN(lanes(|i| self.0[i].floor()))
     }
     #[inline(always)]
-    fn lt(self, o: Self) -> M32x8 {
-        M32x8(lanes(|i| flag(self.0[i] < o.0[i])))
+    fn lt(self, o: Self) -> M32xN<N> {
+        M32xN(lanes(|i| flag(self.0[i] < o.0[i])))
     }
     #[inline(always)]
-    fn le(self, o: Self) -> M32x8 {
-        M32x8(lanes(|i| flag(self.0[i] <= o.0[i])))
+    fn le(self, o: Self) -> M32xN<N> {
+        M32xN(lanes(|i| flag(self.0[i] <= o.0[i])))
     }
     #[inline(always)]
-    fn select(m: M32x8, a: Self, b: Self) -> Self {
-        F32x8(lanes(|i| {
+    fn select(m: M32xN<N>, a: Self, b: Self) -> Self {
+        F32xN(lanes(|i| {
             f32::from_bits((a.0[i].to_bits() & m.0[i]) | (b.0[i].to_bits() & !m.0[i]))
         }))
     }
     #[inline(always)]
-    fn is_finite(self) -> M32x8 {
-        M32x8(lanes(|i| flag(self.0[i].abs() <= f32::MAX)))
+    fn is_finite(self) -> M32xN<N> {
+        M32xN(lanes(|i| flag(self.0[i].abs() <= f32::MAX)))
     }
 }
 
-/// Kahan compensated sum, so f32 sums over 10^5–10^6 steps keep f32 accuracy: `compensation`
-/// carries the rounding error of the last addition into the next one (Kahan 1965). The terms
-/// summed by the metrics are non-negative, where its error bound is 2ε independent of n.
-/// (The shader twin multiplies the new sum by a 1.0 the GPU compiler cannot see, which changes
-/// no bits but keeps it from folding (t − sum) − y to zero.)
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct KahanSum<R> {
-    sum: R,
-    compensation: R,
+crate::shared_struct! {
+    /// Kahan compensated sum, so f32 sums over 10^5–10^6 steps keep f32 accuracy: `compensation`
+    /// carries the rounding error of the last addition into the next one (Kahan 1965). The terms
+    /// summed by the metrics are non-negative, where its error bound is 2ε independent of n.
+    /// (The shader twin multiplies the new sum by a 1.0 the GPU compiler cannot see, which changes
+    /// no bits but keeps it from folding (t − sum) − y to zero.)
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct KahanSum<R> {
+        sum: R,
+        compensation: R,
+    }
 }
 
 impl<R: Real> KahanSum<R> {

@@ -2,7 +2,7 @@
 //! time — whatever runs share a lane group.
 
 use hydrogas::engine::cpu::{run_range_scalar, Prepared};
-use hydrogas::engine::lanes::run_range_lanes;
+use hydrogas::engine::lanes::{run_range_lanes, run_range_lanes_with, LaneWidth};
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use std::path::Path;
@@ -26,6 +26,48 @@ fn assert_lanes_equal_scalar(plan: &Plan) {
     // A sub-range groups the runs differently; the rows must not change.
     let part = run_range_lanes(plan, &prepared, 3..plan.runs() - 2);
     assert_eq!(&scalar[3..plan.runs() as usize - 2], &part[..]);
+    // Every width this processor runs (8 portable, 8 AVX2, 16 AVX-512) gives the same bits.
+    for width in LaneWidth::available() {
+        let lanes = run_range_lanes_with(plan, &prepared, 0..plan.runs(), width);
+        assert_eq!(scalar, lanes, "{width:?}");
+    }
+}
+
+#[test]
+fn in_plane_lanes_equal_scalar_on_the_bundled_studies() {
+    // The in-plane model rides in the lanes too: stations, bands, failed designs.
+    for name in [
+        "in_plane_bump.toml",
+        "in_plane_sine.toml",
+        "precharge_robustness_in_plane.toml",
+    ] {
+        assert_lanes_equal_scalar(&bundled(name));
+    }
+}
+
+#[test]
+fn in_plane_lanes_equal_scalar_for_every_law_and_failure() {
+    // Laws with both actuators, the seat bands, designs with no equilibrium mixed in, and
+    // runs of different lengths.
+    let plan = plan_of(
+        r#"[study]
+name = "lanes-in-plane"
+model = "in-plane"
+[terrain]
+kind = "half-sine-bump"
+length_m = 1.5
+height_m = 0.12
+lead_out_m = 4.0
+[exposure]
+bands = true
+[sweep]
+"control.law" = ["passive", "skyhook-on-off", "groundhook", "sh-add"]
+"control.actuator" = ["ideal", "pid-valve"]
+"suspension.precharge_pa" = [0.5e6, 7.0e6]
+speed_kmh = [15, 40]
+"#,
+    );
+    assert_lanes_equal_scalar(&plan);
 }
 
 #[test]

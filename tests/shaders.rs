@@ -148,3 +148,252 @@ fn in_plane_shader_validates_and_compiles_to_spirv() {
         std::mem::size_of::<RunSpec>()
     );
 }
+
+mod layout {
+    //! Every struct the GPU shares, read through naga and compared member by member (name,
+    //! byte offset, type, recursively) with the layout its one Rust declaration gives.
+
+    use hydrogas::engine::gpu::{BankRoad, Chunk, RunSpec};
+    use hydrogas::engine::shaders::{in_plane_shader, quarter_car_shader, validate};
+    use hydrogas::layout::{Member, Shared, WgslType};
+    use hydrogas::metrics::bands::{BandFilters, BandState};
+    use hydrogas::metrics::comfort::{ComfortFilters, ComfortState, OnePole, Svf, SvfState};
+    use hydrogas::metrics::Accumulator;
+    use hydrogas::model::control::{ControlParams, ControllerState};
+    use hydrogas::model::hsu::HsuParams;
+    use hydrogas::model::in_plane::{InPlaneParams, InPlaneRunState, InPlaneState, SeatAccumulator};
+    use hydrogas::model::quarter_car::{QuarterCarParams, QuarterCarState, RunState};
+    use hydrogas::real::KahanSum;
+    use std::collections::{BTreeMap, BTreeSet};
+
+    fn entry<T: Shared>() -> (&'static str, Vec<Member>) {
+        (T::NAME, T::members())
+    }
+
+    /// Every shared struct's Rust layout, by name.
+    pub fn rust_layouts() -> BTreeMap<&'static str, Vec<Member>> {
+        [
+            entry::<HsuParams<f32>>(),
+            entry::<ControlParams<f32>>(),
+            entry::<ControllerState<f32>>(),
+            entry::<QuarterCarParams<f32>>(),
+            entry::<QuarterCarState<f32>>(),
+            entry::<RunState<f32>>(),
+            entry::<InPlaneParams<f32>>(),
+            entry::<InPlaneState<f32>>(),
+            entry::<InPlaneRunState<f32>>(),
+            entry::<SeatAccumulator<f32>>(),
+            entry::<Accumulator<f32>>(),
+            entry::<KahanSum<f32>>(),
+            entry::<Svf<f32>>(),
+            entry::<SvfState<f32>>(),
+            entry::<OnePole<f32>>(),
+            entry::<ComfortFilters<f32>>(),
+            entry::<ComfortState<f32>>(),
+            entry::<BandFilters<f32>>(),
+            entry::<BandState<f32>>(),
+            entry::<BankRoad>(),
+            entry::<RunSpec>(),
+            entry::<Chunk>(),
+        ]
+        .into_iter()
+        .collect()
+    }
+
+    /// The structs the shaders bind (parameters, run specs, states, chunk, bands).
+    pub const BOUND: [&str; 8] = [
+        "QuarterCarParams",
+        "RunState",
+        "InPlaneParams",
+        "InPlaneRunState",
+        "RunSpec",
+        "Chunk",
+        "BandFilters",
+        "BandState",
+    ];
+
+    fn wgsl_type(m: &naga::Module, ty: naga::Handle<naga::Type>) -> WgslType {
+        match &m.types[ty].inner {
+            naga::TypeInner::Scalar(s) if *s == naga::Scalar::F32 => WgslType::F32,
+            naga::TypeInner::Scalar(s) if *s == naga::Scalar::U32 => WgslType::U32,
+            naga::TypeInner::Struct { .. } => WgslType::Struct(
+                m.types[ty]
+                    .name
+                    .clone()
+                    .map(|n| &*Box::leak(n.into_boxed_str()))
+                    .unwrap_or("?"),
+            ),
+            naga::TypeInner::Array {
+                base,
+                size: naga::ArraySize::Constant(n),
+                ..
+            } => WgslType::Array(Box::new(wgsl_type(m, *base)), n.get() as usize),
+            other => panic!("a shared struct holds {other:?}, which Rust has no twin of"),
+        }
+    }
+
+    /// The WGSL struct `name` as (member name, offset, type) and its size.
+    fn wgsl_struct(m: &naga::Module, name: &str) -> Option<(Vec<Member>, usize)> {
+        let (_, ty) = m.types.iter().find(|(_, t)| t.name.as_deref() == Some(name))?;
+        let naga::TypeInner::Struct { members, span } = &ty.inner else {
+            return None;
+        };
+        let members = members
+            .iter()
+            .map(|s| Member {
+                name: Box::leak(s.name.clone().unwrap_or_default().into_boxed_str()),
+                offset: s.offset as usize,
+                ty: wgsl_type(m, s.ty),
+            })
+            .collect();
+        Some((members, *span as usize))
+    }
+
+    fn rust_size(layouts: &BTreeMap<&str, Vec<Member>>, ty: &WgslType) -> usize {
+        match ty {
+            WgslType::F32 | WgslType::U32 => 4,
+            WgslType::Array(t, n) => rust_size(layouts, t) * n,
+            WgslType::Struct(name) => {
+                let members = &layouts[name];
+                members
+                    .last()
+                    .map_or(0, |l| l.offset + rust_size(layouts, &l.ty))
+            }
+        }
+    }
+
+    /// Compares struct `name` and every struct it holds; the mismatches, and the names visited.
+    pub fn compare(
+        m: &naga::Module,
+        layouts: &BTreeMap<&'static str, Vec<Member>>,
+        name: &str,
+        visited: &mut BTreeSet<String>,
+    ) -> Vec<String> {
+        if !visited.insert(name.to_string()) {
+            return Vec::new();
+        }
+        let Some(rust) = layouts.get(name) else {
+            return vec![format!("{name}: no Rust declaration")];
+        };
+        let Some((wgsl, span)) = wgsl_struct(m, name) else {
+            return vec![format!("{name}: not in the shader")];
+        };
+        let mut errors = Vec::new();
+        if rust.len() != wgsl.len() {
+            errors.push(format!(
+                "{name}: {} members in Rust, {} in WGSL",
+                rust.len(),
+                wgsl.len()
+            ));
+        }
+        for (r, w) in rust.iter().zip(&wgsl) {
+            if r != w {
+                errors.push(format!("{name}: Rust {r:?} but WGSL {w:?}"));
+            }
+        }
+        let size = rust_size(layouts, &WgslType::Struct(layouts.get_key_value(name).unwrap().0));
+        if size != span {
+            errors.push(format!("{name}: {size} B in Rust, {span} B in WGSL"));
+        }
+        let mut nested = BTreeSet::new();
+        for r in rust {
+            let mut t = &r.ty;
+            while let WgslType::Array(inner, _) = t {
+                t = inner;
+            }
+            if let WgslType::Struct(n) = t {
+                nested.insert(*n);
+            }
+        }
+        for n in nested {
+            errors.extend(compare(m, layouts, n, visited));
+        }
+        errors
+    }
+
+    fn check_all(source: &str, layouts: &BTreeMap<&'static str, Vec<Member>>) -> Vec<String> {
+        let m = validate(source).unwrap_or_else(|e| panic!("{e}"));
+        let mut visited = BTreeSet::new();
+        BOUND
+            .iter()
+            .filter(|n| wgsl_struct(&m, n).is_some())
+            .flat_map(|n| compare(&m, layouts, n, &mut visited))
+            .collect()
+    }
+
+    #[test]
+    fn every_shared_struct_has_the_rust_layout_member_by_member() {
+        let layouts = rust_layouts();
+        let mut errors = check_all(&quarter_car_shader(), &layouts);
+        errors.extend(check_all(&in_plane_shader(), &layouts));
+        assert!(errors.is_empty(), "{errors:#?}");
+        // Every declared struct is reached from a bound one, so none goes unchecked.
+        let mut visited = BTreeSet::new();
+        for source in [quarter_car_shader(), in_plane_shader()] {
+            let m = validate(&source).unwrap();
+            for n in BOUND.iter().filter(|n| wgsl_struct(&m, n).is_some()) {
+                compare(&m, &layouts, n, &mut visited);
+            }
+        }
+        let declared: BTreeSet<String> = layouts.keys().map(|k| k.to_string()).collect();
+        assert_eq!(visited, declared);
+    }
+
+    /// Swaps the first two lines of `struct name { ... }` in `source` that declare members.
+    fn swap_wgsl_members(source: &str, name: &str, a: &str, b: &str) -> String {
+        let start = source
+            .find(&format!("struct {name} {{"))
+            .unwrap_or_else(|| panic!("struct {name}"));
+        let end = start + source[start..].find('}').unwrap();
+        let body = &source[start..end];
+        let (la, lb) = (format!("    {a}:"), format!("    {b}:"));
+        let swapped = body
+            .replace(&la, "\u{0}A:")
+            .replace(&lb, &la)
+            .replace("\u{0}A:", &lb);
+        assert_ne!(swapped, body, "{a} and {b} in {name}");
+        format!("{}{}{}", &source[..start], swapped, &source[end..])
+    }
+
+    #[test]
+    fn two_swapped_members_in_either_twin_are_caught() {
+        let layouts = rust_layouts();
+        // In the WGSL twin: two f32 members of the unit's parameters, and two u32 settings of
+        // the controller's, swapped in the source text.
+        for (name, a, b) in [
+            ("HsuParams", "precharge_pa", "polytropic_index"),
+            ("ControlParams", "law", "actuator"),
+            ("InPlaneParams", "hull_mass_kg", "inv_hull_mass_per_kg"),
+            ("BandState", "raw", "weighted"),
+        ] {
+            for source in [quarter_car_shader(), in_plane_shader()] {
+                if !source.contains(&format!("struct {name} {{")) {
+                    continue;
+                }
+                let errors = check_all(&swap_wgsl_members(&source, name, a, b), &layouts);
+                assert!(
+                    errors.iter().any(|e| e.starts_with(&format!("{name}:"))),
+                    "{name}.{a} ↔ {b} in WGSL not caught: {errors:?}"
+                );
+            }
+        }
+        // In the Rust twin: the same swap in the declaration's member list.
+        for (name, a, b) in [
+            ("HsuParams", "precharge_pa", "polytropic_index"),
+            ("RunSpec", "steps", "metrics_from_step"),
+        ] {
+            let mut swapped = layouts.clone();
+            let members = swapped.get_mut(name).unwrap();
+            let ia = members.iter().position(|m| m.name == a).unwrap();
+            let ib = members.iter().position(|m| m.name == b).unwrap();
+            let (oa, ob) = (members[ia].offset, members[ib].offset);
+            members.swap(ia, ib);
+            (members[ia].offset, members[ib].offset) = (oa, ob);
+            let errors = check_all(&quarter_car_shader(), &swapped);
+            assert!(
+                errors.iter().any(|e| e.starts_with(&format!("{name}:"))),
+                "{name}.{a} ↔ {b} in Rust not caught: {errors:?}"
+            );
+        }
+    }
+}

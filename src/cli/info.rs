@@ -24,14 +24,21 @@ pub fn info(threads: Option<usize>) -> Result<()> {
         );
     }
     let pool = thread_pool(threads)?;
+    let width = hydrogas::engine::lanes::LaneWidth::detect();
     println!(
         "cpu engine: {} threads (rayon); f32 runs {} per lane group, {}",
         pool.current_num_threads(),
-        hydrogas::real::LANES,
-        if hydrogas::engine::lanes::uses_avx2() {
-            "compiled for AVX2 (one 256-bit register per group)"
-        } else {
-            "without AVX2 (the compiler's baseline vectors)"
+        width.lanes(),
+        match width {
+            hydrogas::engine::lanes::LaneWidth::Avx512 => {
+                "compiled for AVX-512 (one 512-bit register per group)"
+            }
+            hydrogas::engine::lanes::LaneWidth::Avx2 => {
+                "compiled for AVX2 (one 256-bit register per group)"
+            }
+            hydrogas::engine::lanes::LaneWidth::Portable => {
+                "without AVX2 (the compiler's baseline vectors)"
+            }
         }
     );
     Ok(())

@@ -3,16 +3,13 @@
 //! chunk of steps, so no dispatch runs long; only the final states (the metric accumulators)
 //! are read back, and the CPU closes them with the same `Accumulator::finish`.
 
-use super::cpu::{in_plane_result, run_result, Prepared};
+use super::setup::{run_result, run_setup, Prepared};
 use super::RunResult;
-use crate::metrics::bands::{BandFilters, BandMetrics, BandState};
-use crate::model::in_plane::{
-    in_plane_finish, in_plane_initial_state, InPlaneParams, InPlaneRunState,
-};
-use crate::model::quarter_car::{
-    quarter_car_finish, quarter_car_initial_state, QuarterCarParams, RunState,
-};
-use crate::study::plan::{DesignState, Plan};
+use crate::metrics::bands::{BandFilters, BandState};
+use crate::model::in_plane::InPlane;
+use crate::model::quarter_car::QuarterCar;
+use crate::model::VehicleModel;
+use crate::study::plan::Plan;
 use crate::study::spec::ModelKind;
 use std::ops::Range;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -49,28 +46,43 @@ pub enum GpuError {
     Stopped,
 }
 
-/// One run as the shader sees it (`RunSpec` in `quarter_car_main.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct RunSpec {
-    pub design: u32,
-    pub terrain_offset: u32,
-    pub terrain_len: u32,
-    pub cells_per_m: f32,
-    pub speed_mps: f32,
-    pub dt_s: f32,
-    pub steps: u32,
-    pub metrics_from_step: u32,
+crate::shared_struct! {
+    /// A profile's slice of the terrain bank, driven over at constant speed (the shaders'
+    /// `BankRoad`, shaders/terrain.wgsl).
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+    pub struct BankRoad {
+        pub offset: u32,
+        pub len: u32,
+        pub cells_per_m: f32,
+        pub speed_mps: f32,
+    }
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-struct Chunk {
-    runs: u32,
-    steps: u32,
-    row_width: u32,
-    /// 1.0, the shaders' `opaque_one` (keeps compensated sums from being simplified away).
-    one: f32,
+crate::shared_struct! {
+    /// One run as the shader sees it (`RunSpec` in shaders/runs.wgsl).
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+    pub struct RunSpec {
+        pub design: u32,
+        pub road: BankRoad,
+        pub dt_s: f32,
+        pub steps: u32,
+        pub metrics_from_step: u32,
+    }
+}
+
+crate::shared_struct! {
+    /// One dispatch's chunk of steps (`Chunk` in shaders/runs.wgsl).
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+    pub struct Chunk {
+        pub runs: u32,
+        pub steps: u32,
+        pub row_width: u32,
+        /// 1.0, the shaders' `opaque_one` (keeps compensated sums from being simplified away).
+        pub one: f32,
+    }
 }
 
 /// What `hydrogas info` and the metadata say about an adapter.
@@ -146,97 +158,6 @@ impl TerrainBank {
             z_m.extend_from_slice(&p.z_m);
         }
         TerrainBank { z_m, slices }
-    }
-}
-
-/// A model the GPU engine runs: its parameter and state layouts (shared with its shader) and how
-/// a run starts and ends.
-trait GpuModel {
-    type Params: bytemuck::Pod;
-    type State: bytemuck::Pod;
-    fn params(prepared: &Prepared<f32>, design_id: u64) -> Option<&Self::Params>;
-    fn initial(p: &Self::Params) -> Self::State;
-    /// The row of a finished state, with its bands' rms when the study asks for bands.
-    fn result(
-        plan: &Plan,
-        design_id: u64,
-        p: Option<&Self::Params>,
-        state: &Self::State,
-        bands: Option<BandMetrics>,
-        steps: u32,
-    ) -> RunResult;
-    /// (next step, diverged) of a state.
-    fn progress(state: &Self::State) -> (u32, bool);
-    /// Work of one step relative to the quarter-car's.
-    fn step_cost(plan: &Plan) -> u64;
-}
-
-struct QuarterCarGpu;
-struct InPlaneGpu;
-
-impl GpuModel for QuarterCarGpu {
-    type Params = QuarterCarParams<f32>;
-    type State = RunState<f32>;
-    fn params(prepared: &Prepared<f32>, design_id: u64) -> Option<&Self::Params> {
-        prepared.design(design_id)
-    }
-    fn initial(p: &Self::Params) -> Self::State {
-        quarter_car_initial_state(p)
-    }
-    fn result(
-        plan: &Plan,
-        design_id: u64,
-        p: Option<&Self::Params>,
-        state: &Self::State,
-        bands: Option<BandMetrics>,
-        steps: u32,
-    ) -> RunResult {
-        let finished = p.map(|p| {
-            let (end, mut m) = quarter_car_finish(p, state, 0);
-            m.bands = bands;
-            (end, m)
-        });
-        run_result(plan, design_id, finished, steps)
-    }
-    fn progress(state: &Self::State) -> (u32, bool) {
-        (state.step, state.diverged != 0)
-    }
-    fn step_cost(_: &Plan) -> u64 {
-        1
-    }
-}
-
-impl GpuModel for InPlaneGpu {
-    type Params = InPlaneParams<f32>;
-    type State = InPlaneRunState<f32>;
-    fn params(prepared: &Prepared<f32>, design_id: u64) -> Option<&Self::Params> {
-        prepared.in_plane_design(design_id)
-    }
-    fn initial(p: &Self::Params) -> Self::State {
-        in_plane_initial_state(p)
-    }
-    fn result(
-        plan: &Plan,
-        design_id: u64,
-        p: Option<&Self::Params>,
-        state: &Self::State,
-        bands: Option<BandMetrics>,
-        steps: u32,
-    ) -> RunResult {
-        match p {
-            Some(p) => {
-                let (end, mut m) = in_plane_finish(p, state);
-                m.bands = bands;
-                in_plane_result(plan, end, m, steps)
-            }
-            None => run_result(plan, design_id, None, 0),
-        }
-    }
-    fn progress(state: &Self::State) -> (u32, bool) {
-        (state.step, state.diverged != 0)
-    }
-    fn step_cost(plan: &Plan) -> u64 {
-        1 + plan.study.base.in_plane.station_positions_m.len() as u64
     }
 }
 
@@ -422,7 +343,7 @@ impl GpuEngine {
     /// Largest batch of quarter-car runs the adapter's limits allow: the state buffer within
     /// one storage binding, and the dispatch within the workgroup grid (two dimensions).
     pub fn max_batch_runs(&self) -> u64 {
-        self.max_batch_runs_for(std::mem::size_of::<RunState<f32>>() as u64)
+        self.max_batch_runs_for(std::mem::size_of::<<QuarterCar as VehicleModel>::State<f32>>() as u64)
     }
 
     fn max_batch_runs_for(&self, state_bytes: u64) -> u64 {
@@ -469,7 +390,7 @@ impl GpuEngine {
                     "quarter_car_bands",
                     super::shaders::quarter_car_shader,
                 )?;
-                self.run_model::<QuarterCarGpu>(&pipeline, plan, prepared, runs, stop)
+                self.run_model::<QuarterCar>(&pipeline, plan, prepared, runs, stop)
             }
             ModelKind::InPlane => {
                 let pipeline = self.pipeline(
@@ -479,7 +400,7 @@ impl GpuEngine {
                     "in_plane_bands",
                     super::shaders::in_plane_shader,
                 )?;
-                self.run_model::<InPlaneGpu>(&pipeline, plan, prepared, runs, stop)
+                self.run_model::<InPlane>(&pipeline, plan, prepared, runs, stop)
             }
         }
     }
@@ -504,7 +425,7 @@ impl GpuEngine {
         Ok(p)
     }
 
-    fn run_model<M: GpuModel>(
+    fn run_model<M: VehicleModel>(
         &self,
         pipeline: &wgpu::ComputePipeline,
         plan: &Plan,
@@ -528,7 +449,7 @@ impl GpuEngine {
             0
         };
         // Each per-run buffer must fit one storage binding.
-        let batch = self.max_batch_runs_for(std::mem::size_of::<M::State>().max(band_bytes) as u64);
+        let batch = self.max_batch_runs_for(std::mem::size_of::<M::State<f32>>().max(band_bytes) as u64);
         let mut out = Vec::with_capacity((runs.end - runs.start) as usize);
         let mut first = runs.start;
         while first < runs.end {
@@ -539,7 +460,7 @@ impl GpuEngine {
         Ok(out)
     }
 
-    fn run_batch<M: GpuModel>(
+    fn run_batch<M: VehicleModel>(
         &self,
         pipeline: &wgpu::ComputePipeline,
         plan: &Plan,
@@ -551,11 +472,11 @@ impl GpuEngine {
         let n = (runs.end - runs.start) as usize;
         let first_design = plan.run_index(runs.start).design_id;
         let last_design = plan.run_index(runs.end - 1).design_id;
-        let designs: Vec<M::Params> = (first_design..=last_design)
-            .map(|d| {
-                M::params(prepared, d)
-                    .copied()
-                    .unwrap_or_else(bytemuck::Zeroable::zeroed)
+        // A design that is not ready is zeroed bytes (no run reads it).
+        let designs: Vec<u8> = (first_design..=last_design)
+            .flat_map(|d| match prepared.params::<M>(d) {
+                Some(p) => M::params_bytes(std::slice::from_ref(p)).to_vec(),
+                None => vec![0; std::mem::size_of::<M::Params<f32>>()],
             })
             .collect();
         // The band buffers: one filter set per design and one state per run. Every pipeline
@@ -581,29 +502,28 @@ impl GpuEngine {
         let mut max_steps = 0u32;
         for id in runs.clone() {
             let ix = plan.run_index(id);
-            let spec = match (
-                &plan.designs[ix.design_id as usize].state,
-                M::params(prepared, ix.design_id),
-            ) {
-                (DesignState::Ready(model, _), Some(p)) => {
-                    let terrain = &plan.terrains[ix.terrain_id as usize].terrain;
-                    let speed_kmh = plan.speeds_kmh[ix.speed_index];
-                    let dt_s = model.simulation.dt_s;
-                    states.push(M::initial(p));
+            let speed_kmh = plan.speeds_kmh[ix.speed_index];
+            let setup = run_setup(plan, prepared, ix.design_id, ix.terrain_id, speed_kmh);
+            let spec = match (setup, prepared.params::<M>(ix.design_id)) {
+                (Some(s), Some(p)) => {
+                    states.extend_from_slice(M::state_bytes(&[M::initial(p)]));
                     let (offset, len, cells_per_m) = bank.slices[ix.terrain_id as usize];
                     RunSpec {
                         design: (ix.design_id - first_design) as u32,
-                        terrain_offset: offset,
-                        terrain_len: len,
-                        cells_per_m,
-                        speed_mps: (speed_kmh / 3.6) as f32,
-                        dt_s: dt_s as f32,
-                        steps: plan.steps(model, terrain, speed_kmh),
-                        metrics_from_step: (model.simulation.metrics_from_s / dt_s).ceil() as u32,
+                        road: BankRoad {
+                            offset,
+                            len,
+                            cells_per_m,
+                            speed_mps: s.road.speed_mps,
+                        },
+                        dt_s: s.dt_s,
+                        steps: s.steps,
+                        metrics_from_step: s.metrics_from_step,
                     }
                 }
                 _ => {
-                    states.push(bytemuck::Zeroable::zeroed());
+                    // Zeroed: a run of no steps (the shader returns at once).
+                    states.resize(states.len() + std::mem::size_of::<M::State<f32>>(), 0);
                     RunSpec::default()
                 }
             };
@@ -621,7 +541,7 @@ impl GpuEngine {
         };
         let designs_buf = buffer(
             "designs",
-            bytemuck::cast_slice(&designs),
+            &designs,
             wgpu::BufferUsages::STORAGE,
         );
         let specs_buf = buffer(
@@ -634,7 +554,7 @@ impl GpuEngine {
             bytemuck::cast_slice(&bank.z_m),
             wgpu::BufferUsages::STORAGE,
         );
-        let states_bytes: &[u8] = bytemuck::cast_slice(&states);
+        let states_bytes: &[u8] = &states;
         let states_buf = buffer(
             "states",
             states_bytes,
@@ -667,7 +587,7 @@ impl GpuEngine {
         } else {
             (per_dim, groups.div_ceil(per_dim))
         };
-        let cost = M::step_cost(plan) + if bands { BANDS_STEP_COST } else { 0 };
+        let cost = M::step_cost(&plan.study.base) + if bands { BANDS_STEP_COST } else { 0 };
         let chunk_steps = (RUN_STEPS_PER_DISPATCH / (n as u64 * cost))
             .clamp(1, (MAX_STEPS_PER_INVOCATION / cost).max(1)) as u32;
         let chunk = Chunk {
@@ -749,7 +669,7 @@ impl GpuEngine {
             .get_mapped_range(..)
             .map_err(|e| GpuError::Other(e.to_string()))?;
         let (finals, band_finals) = view.split_at(states_bytes.len());
-        let finals: &[M::State] = bytemuck::cast_slice(finals);
+        let finals = M::states_from_bytes(finals);
         let band_finals: &[BandState<f32>] = bytemuck::cast_slice(band_finals);
         // A run that neither reached its end nor diverged was cut short by the device: an error,
         // never a silently shortened run.
@@ -772,14 +692,10 @@ impl GpuEngine {
             .enumerate()
             .map(|(i, (id, (state, spec)))| {
                 let design_id = plan.run_index(id).design_id;
-                M::result(
-                    plan,
-                    design_id,
-                    M::params(prepared, design_id),
-                    state,
-                    band_finals.get(i).map(|b| b.finish(0)),
-                    spec.steps,
-                )
+                let finished = prepared.params::<M>(design_id).map(|p| {
+                    M::finish(p, state, 0).with_bands(band_finals.get(i).map(|b| b.finish(0)))
+                });
+                run_result(plan, design_id, finished, spec.steps)
             })
             .collect();
         drop(view);

@@ -1,9 +1,15 @@
 //! The WGSL sources, composed by concatenation in dependency order (WGSL resolves module-scope
-//! names regardless of order, so concatenation is all the linking they need). Each file mirrors
-//! one Rust module function by function.
+//! names regardless of order, so concatenation is all the linking they need): the shared
+//! modules, the model's own (from its folder), three aliases naming the model's parameter and
+//! state structs and its advance function, and the one entry point. Each file mirrors one Rust
+//! module function by function.
 
-/// (file name, source) of each shader module, in the order they are concatenated.
-pub const QUARTER_CAR_SOURCES: [(&str, &str); 10] = [
+use crate::model::in_plane::InPlane;
+use crate::model::quarter_car::QuarterCar;
+use crate::model::VehicleModel;
+
+/// (file name, source) of the modules every model shares, in the order they are concatenated.
+pub const SHARED_SOURCES: [(&str, &str); 7] = [
     ("real.wgsl", include_str!("../../shaders/real.wgsl")),
     ("hsu.wgsl", include_str!("../../shaders/hsu.wgsl")),
     ("control.wgsl", include_str!("../../shaders/control.wgsl")),
@@ -11,51 +17,46 @@ pub const QUARTER_CAR_SOURCES: [(&str, &str); 10] = [
     ("metrics.wgsl", include_str!("../../shaders/metrics.wgsl")),
     ("comfort.wgsl", include_str!("../../shaders/comfort.wgsl")),
     ("bands.wgsl", include_str!("../../shaders/bands.wgsl")),
-    (
-        "quarter_car.wgsl",
-        include_str!("../../shaders/quarter_car.wgsl"),
-    ),
+];
+
+/// The entry point's modules: the run description and the dispatch.
+pub const ENTRY_SOURCES: [(&str, &str); 2] = [
     ("runs.wgsl", include_str!("../../shaders/runs.wgsl")),
-    (
-        "quarter_car_main.wgsl",
-        include_str!("../../shaders/quarter_car_main.wgsl"),
-    ),
+    ("main.wgsl", include_str!("../../shaders/main.wgsl")),
 ];
 
-/// The in-plane engine's modules: the quarter-car's (whose unit, controller, metrics and RK4
-/// helpers it shares) with its own model and entry point in place of the quarter-car's entry.
-pub const IN_PLANE_SOURCES: [(&str, &str); 11] = [
-    QUARTER_CAR_SOURCES[0],
-    QUARTER_CAR_SOURCES[1],
-    QUARTER_CAR_SOURCES[2],
-    QUARTER_CAR_SOURCES[3],
-    QUARTER_CAR_SOURCES[4],
-    QUARTER_CAR_SOURCES[5],
-    QUARTER_CAR_SOURCES[6],
-    QUARTER_CAR_SOURCES[7],
-    QUARTER_CAR_SOURCES[8],
-    ("in_plane.wgsl", include_str!("../../shaders/in_plane.wgsl")),
-    (
-        "in_plane_main.wgsl",
-        include_str!("../../shaders/in_plane_main.wgsl"),
-    ),
-];
+fn module(name: &str, src: &str) -> String {
+    format!("// ---- {name}\n{src}\n")
+}
 
-fn compose(sources: &[(&str, &str)]) -> String {
-    sources
+/// Model M's compute shader: every module concatenated, each headed by its file name.
+pub fn shader<M: VehicleModel>() -> String {
+    let aliases = format!(
+        "alias ModelParams = {};\nalias ModelRunState = {};\n\
+         fn model_advance(p: ModelParams, road: BankRoad, dt_s: f32, run: ptr<function, ModelRunState>, \
+         step_end: u32, metrics_from_step: u32, design: u32, bands: ptr<function, BandState>) {{\n    \
+         {}(p, road, dt_s, run, step_end, metrics_from_step, design, bands);\n}}\n",
+        M::WGSL_PARAMS,
+        M::WGSL_STATE,
+        M::WGSL_ADVANCE
+    );
+    SHARED_SOURCES
         .iter()
-        .map(|(name, src)| format!("// ---- {name}\n{src}\n"))
+        .chain(M::WGSL)
+        .map(|(name, src)| module(name, src))
+        .chain(std::iter::once(module("model", &aliases)))
+        .chain(ENTRY_SOURCES.iter().map(|(name, src)| module(name, src)))
         .collect()
 }
 
-/// The quarter-car compute shader: every module concatenated, each headed by its file name.
+/// The quarter-car compute shader.
 pub fn quarter_car_shader() -> String {
-    compose(&QUARTER_CAR_SOURCES)
+    shader::<QuarterCar>()
 }
 
 /// The in-plane compute shader.
 pub fn in_plane_shader() -> String {
-    compose(&IN_PLANE_SOURCES)
+    shader::<InPlane>()
 }
 
 /// Parses and validates a composed shader with naga (no GPU needed): the module, or the error

@@ -75,11 +75,13 @@ pub fn band_sections(k: usize, dt_s: f64) -> [Svf<f64>; SECTIONS] {
     poles.map(|(w, q)| Svf::with_g(w * dt_s / 2.0, q, (0.0, b / w, 0.0)))
 }
 
-/// Every band's sections, for a step of `dt_s` (coefficients computed in f64).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct BandFilters<R> {
-    pub sections: [[Svf<R>; SECTIONS]; BANDS],
+crate::shared_struct! {
+    /// Every band's sections, for a step of `dt_s` (coefficients computed in f64).
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct BandFilters<R> {
+        pub sections: [[Svf<R>; SECTIONS]; BANDS],
+    } gather
 }
 
 impl<R: Real> BandFilters<R> {
@@ -90,16 +92,18 @@ impl<R: Real> BandFilters<R> {
     }
 }
 
-/// Filter states and sums of one run's bands: the raw seat acceleration and its `Wk`-weighted
-/// a_w each through every band.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct BandState<R: Real> {
-    raw: [[SvfState<R>; SECTIONS]; BANDS],
-    weighted: [[SvfState<R>; SECTIONS]; BANDS],
-    raw_sq: [KahanSum<R>; BANDS],
-    weighted_sq: [KahanSum<R>; BANDS],
-    samples: R::Count,
+crate::shared_struct! {
+    /// Filter states and sums of one run's bands: the raw seat acceleration and its `Wk`-weighted
+    /// a_w each through every band.
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct BandState<R: Real> {
+        raw: [[SvfState<R>; SECTIONS]; BANDS],
+        weighted: [[SvfState<R>; SECTIONS]; BANDS],
+        raw_sq: [KahanSum<R>; BANDS],
+        weighted_sq: [KahanSum<R>; BANDS],
+        samples: R::Count,
+    }
 }
 
 /// A run's band filters and its states: what the models' step loops take when bands are on.

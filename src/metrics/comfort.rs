@@ -30,36 +30,42 @@ pub const SHOCK_LOWPASS_HZ: f64 = 30.0;
 /// ft per m⁻¹: absorbed power's filter takes acceleration in ft/s².
 const FT_PER_M: f64 = 1.0 / 0.3048;
 
-/// A second-order section y = m_h·hp + m_b·bp + m_l·lp over D(s) = s² + (ω/Q) s + ω², where
-/// hp = s²/D, bp = ω s/D, lp = ω²/D (Simper's trapezoidal SVF).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Svf<R> {
-    pub k: R,
-    pub a1: R,
-    pub a2: R,
-    pub a3: R,
-    pub m_high: R,
-    pub m_band: R,
-    pub m_low: R,
+crate::shared_struct! {
+    /// A second-order section y = m_h·hp + m_b·bp + m_l·lp over D(s) = s² + (ω/Q) s + ω², where
+    /// hp = s²/D, bp = ω s/D, lp = ω²/D (Simper's trapezoidal SVF).
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct Svf<R> {
+        pub k: R,
+        pub a1: R,
+        pub a2: R,
+        pub a3: R,
+        pub m_high: R,
+        pub m_band: R,
+        pub m_low: R,
+    } gather
 }
 
-/// The two integrator states of an [`Svf`].
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct SvfState<R> {
-    pub ic1: R,
-    pub ic2: R,
+crate::shared_struct! {
+    /// The two integrator states of an [`Svf`].
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct SvfState<R> {
+        pub ic1: R,
+        pub ic2: R,
+    }
 }
 
-/// A first-order section y = m_h·s/(s + ω) + m_l·ω/(s + ω) (trapezoidal one-pole).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct OnePole<R> {
-    /// G = g/(1 + g), g = tan(ω T/2).
-    pub g: R,
-    pub m_high: R,
-    pub m_low: R,
+crate::shared_struct! {
+    /// A first-order section y = m_h·s/(s + ω) + m_l·ω/(s + ω) (trapezoidal one-pole).
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct OnePole<R> {
+        /// G = g/(1 + g), g = tan(ω T/2).
+        pub g: R,
+        pub m_high: R,
+        pub m_low: R,
+    } gather
 }
 
 impl Svf<f64> {
@@ -119,22 +125,24 @@ pub fn one_pole_tick<R: Real>(f: &OnePole<R>, s: &mut R, x: R, active: R::Mask) 
     f.m_high * (x - low) + f.m_low * low
 }
 
-/// The comfort filters of a design (they depend on its step).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct ComfortFilters<R> {
-    /// `Wk` as high-pass, low-pass, a–v transition, upward step.
-    pub wk: [Svf<R>; 4],
-    /// Absorbed power: 14.5 (s + 44)/(s + 63) · s/(s² + 24 s + 750), acceleration in ft/s².
-    pub absorbed: Svf<R>,
-    pub absorbed_pole: OnePole<R>,
-    /// 4-pole Butterworth low-pass at 30 Hz.
-    pub shock: [Svf<R>; 2],
-    /// Running mean square: ms ← decay ms + (1 − decay) a_w², decay = exp(−dt/τ).
-    pub mtvv_decay: R,
-    pub mtvv_gain: R,
-    /// The step, s (VDV integrates a_w⁴ over time).
-    pub dt_s: R,
+crate::shared_struct! {
+    /// The comfort filters of a design (they depend on its step).
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct ComfortFilters<R> {
+        /// `Wk` as high-pass, low-pass, a–v transition, upward step.
+        pub wk: [Svf<R>; 4],
+        /// Absorbed power: 14.5 (s + 44)/(s + 63) · s/(s² + 24 s + 750), acceleration in ft/s².
+        pub absorbed: Svf<R>,
+        pub absorbed_pole: OnePole<R>,
+        /// 4-pole Butterworth low-pass at 30 Hz.
+        pub shock: [Svf<R>; 2],
+        /// Running mean square: ms ← decay ms + (1 − decay) a_w², decay = exp(−dt/τ).
+        pub mtvv_decay: R,
+        pub mtvv_gain: R,
+        /// The step, s (VDV integrates a_w⁴ over time).
+        pub dt_s: R,
+    } gather
 }
 
 impl<R: Real> ComfortFilters<R> {
@@ -194,22 +202,24 @@ impl<R: Real> ComfortFilters<R> {
     }
 }
 
-/// Filter states and sums of one run's seat acceleration.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct ComfortState<R: Real> {
-    wk: [SvfState<R>; 4],
-    absorbed: SvfState<R>,
-    absorbed_pole: R,
-    shock: [SvfState<R>; 2],
-    samples: R::Count,
-    aw_sq: KahanSum<R>,
-    aw_4: KahanSum<R>,
-    aw_peak: R,
-    running_ms: R,
-    running_ms_max: R,
-    power: KahanSum<R>,
-    shock_peak: R,
+crate::shared_struct! {
+    /// Filter states and sums of one run's seat acceleration.
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct ComfortState<R: Real> {
+        wk: [SvfState<R>; 4],
+        absorbed: SvfState<R>,
+        absorbed_pole: R,
+        shock: [SvfState<R>; 2],
+        samples: R::Count,
+        aw_sq: KahanSum<R>,
+        aw_4: KahanSum<R>,
+        aw_peak: R,
+        running_ms: R,
+        running_ms_max: R,
+        power: KahanSum<R>,
+        shock_peak: R,
+    }
 }
 
 /// Comfort metrics of a run (column names are the field names).

@@ -28,26 +28,28 @@ pub struct Sample<R: Real> {
     pub valve_open: R::Mask,
 }
 
-/// Running sums, extrema and counters of one run (the shaders' `Accumulator`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Accumulator<R: Real> {
-    samples: R::Count,
-    accel_sq: KahanSum<R>,
-    accel_peak: R,
-    travel_max: R,
-    travel_min: R,
-    travel_sq: KahanSum<R>,
-    stop_contacts: R::Count,
-    stop_samples: R::Count,
-    in_contact: R::Count,
-    contact_dev_sq: KahanSum<R>,
-    airborne_samples: R::Count,
-    power: KahanSum<R>,
-    dp_max: R,
-    pressure_max: R,
-    clipped_samples: R::Count,
-    open_samples: R::Count,
+crate::shared_struct! {
+    /// Running sums, extrema and counters of one run (the shaders' `Accumulator`).
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct Accumulator<R: Real> {
+        samples: R::Count,
+        accel_sq: KahanSum<R>,
+        accel_peak: R,
+        travel_max: R,
+        travel_min: R,
+        travel_sq: KahanSum<R>,
+        stop_contacts: R::Count,
+        stop_samples: R::Count,
+        in_contact: R::Count,
+        contact_dev_sq: KahanSum<R>,
+        airborne_samples: R::Count,
+        power: KahanSum<R>,
+        dp_max: R,
+        pressure_max: R,
+        clipped_samples: R::Count,
+        open_samples: R::Count,
+    }
 }
 
 impl<R: Real> Accumulator<R> {

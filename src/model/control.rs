@@ -17,31 +17,33 @@ pub const LAW_SH_ADD: u32 = Law::ShAdd as u32;
 pub const ACTUATOR_IDEAL: u32 = Actuator::Ideal as u32;
 pub const ACTUATOR_PID_VALVE: u32 = Actuator::PidValve as u32;
 
-/// Controller parameters in the engine's precision, laid out as the shaders' `ControlParams`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug)]
-pub struct ControlParams<R> {
-    /// One of the `LAW_*` codes.
-    pub law: u32,
-    /// One of the `ACTUATOR_*` codes.
-    pub actuator: u32,
-    pub u_passive: R,
-    pub csky_ns_per_m: R,
-    pub cground_ns_per_m: R,
-    pub hybrid_alpha: R,
-    pub c_min_ns_per_m: R,
-    pub c_max_ns_per_m: R,
-    pub sh_add_crossover_rad_per_s: R,
-    pub kp: R,
-    pub ki_per_s: R,
-    pub kd_s: R,
-    pub u_ff: R,
-    /// Steps between controller samples (f_ctrl = 1 / (steps dt)).
-    pub pid_sample_steps: u32,
-    pub pid_sample_period_s: R,
-    /// 1/τ_v of the valve's first-order lag, 1/s.
-    pub inv_valve_time_constant_per_s: R,
-    pub force_ref_n: R,
+crate::shared_struct! {
+    /// Controller parameters in the engine's precision, laid out as the shaders' `ControlParams`.
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug)]
+    pub struct ControlParams<R> {
+        /// One of the `LAW_*` codes.
+        pub law: u32,
+        /// One of the `ACTUATOR_*` codes.
+        pub actuator: u32,
+        pub u_passive: R,
+        pub csky_ns_per_m: R,
+        pub cground_ns_per_m: R,
+        pub hybrid_alpha: R,
+        pub c_min_ns_per_m: R,
+        pub c_max_ns_per_m: R,
+        pub sh_add_crossover_rad_per_s: R,
+        pub kp: R,
+        pub ki_per_s: R,
+        pub kd_s: R,
+        pub u_ff: R,
+        /// Steps between controller samples (f_ctrl = 1 / (steps dt)).
+        pub pid_sample_steps: u32,
+        pub pid_sample_period_s: R,
+        /// 1/τ_v of the valve's first-order lag, 1/s.
+        pub inv_valve_time_constant_per_s: R,
+        pub force_ref_n: R,
+    } gather
 }
 
 impl<R: Real> ControlParams<R> {
@@ -196,22 +198,24 @@ pub fn desired_damping_ns_per_m<R: Real>(c: &ControlParams<R>, v_s: R, v_u: R, a
     }
 }
 
-/// Controller memory carried from step to step (the shaders' `ControllerState`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct ControllerState<R: Real> {
-    /// Opening held for this step (ideal actuator, passive) or the commanded opening (PID).
-    pub u_cmd: R,
-    /// ∫e dt of the PID.
-    pub integral_s: R,
-    /// Error at the previous PID sample.
-    pub error_prev: R,
-    /// 1 when the last command could not deliver the force the law asked for: the opening it
-    /// needed lay at or beyond 0 or 1 (see [`record_valve_limits`]).
-    pub clipped: R::Count,
-    /// 1 when the last command was the fully open valve because the law asked for no force
-    /// (its minimum-damping state, open on purpose), or a passive valve set at u_passive = 1.
-    pub open: R::Count,
+crate::shared_struct! {
+    /// Controller memory carried from step to step (the shaders' `ControllerState`).
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct ControllerState<R: Real> {
+        /// Opening held for this step (ideal actuator, passive) or the commanded opening (PID).
+        pub u_cmd: R,
+        /// ∫e dt of the PID.
+        pub integral_s: R,
+        /// Error at the previous PID sample.
+        pub error_prev: R,
+        /// 1 when the last command could not deliver the force the law asked for: the opening it
+        /// needed lay at or beyond 0 or 1 (see [`record_valve_limits`]).
+        pub clipped: R::Count,
+        /// 1 when the last command was the fully open valve because the law asked for no force
+        /// (its minimum-damping state, open on purpose), or a passive valve set at u_passive = 1.
+        pub open: R::Count,
+    }
 }
 
 /// Sorts a command that reached a limit of [0, 1]: `open` when the law asked for no force

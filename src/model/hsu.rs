@@ -21,59 +21,61 @@ pub fn series_conductance<R: Real>(g_a: R, g_b: R) -> R {
     R::ONE / (R::ONE / (g_a * g_a) + R::ONE / (g_b * g_b)).sqrt()
 }
 
-/// The unit's parameters in the engine's precision, with derived constants precomputed in f64.
-/// Laid out as the shaders' `HsuParams` (`shaders/hsu.wgsl`): 4-byte fields only, flags as u32.
-#[repr(C)]
-#[derive(Clone, Copy, Debug)]
-pub struct HsuParams<R> {
-    /// 1: the gas unit; 0: the linear test spring.
-    pub spring_is_gas: u32,
-    /// 1: the linear test dashpot; 0: the conductance network.
-    pub damper_is_linear: u32,
-    pub arm_length_m: R,
-    /// 1/L_a, 1/m.
-    pub inv_arm_length_per_m: R,
-    pub sin_arm_rebound: R,
-    /// cos β and sin β of the crank phase.
-    pub cos_crank_phase: R,
-    pub sin_crank_phase: R,
-    pub crank_radius_m: R,
-    pub rod_length_m: R,
-    pub piston_offset_m: R,
-    /// s(φ_r), piston position at full rebound, m.
-    pub piston_position_rebound_m: R,
-    /// δ_max = L_a (sin θ_b − sin θ_r), m.
-    pub travel_max_m: R,
-    pub piston_area_m2: R,
-    pub precharge_pa: R,
-    pub gas_volume_m3: R,
-    pub polytropic_index: R,
-    pub ambient_pressure_pa: R,
-    pub linear_stiffness_n_per_m: R,
-    pub linear_damping_ns_per_m: R,
-    /// Conductances, m³/s/√Pa.
-    pub g_bleed: R,
-    pub g_bump: R,
-    pub g_rebound: R,
-    pub g_valve_min: R,
-    pub g_valve_max: R,
-    pub g_port: R,
-    /// 1/g_port².
-    pub inv_g_port_sq: R,
-    pub g_relief_max: R,
-    pub relief_crack_pa: R,
-    pub relief_full_pa: R,
-    /// sqrt(p_full) and 1/(p_full − p_crack).
-    pub sqrt_relief_full_pa: R,
-    pub inv_relief_span_per_pa: R,
-    pub bump_stop_stiffness_n_per_m: R,
-    pub bump_stop_cubic_n_per_m3: R,
-    pub rebound_stop_stiffness_n_per_m: R,
-    pub rebound_stop_cubic_n_per_m3: R,
-    pub stop_damping_ns_per_m: R,
-    pub seal_force_n: R,
-    /// 1/v_ε, s/m.
-    pub inv_friction_velocity_scale_s_per_m: R,
+crate::shared_struct! {
+    /// The unit's parameters in the engine's precision, with derived constants precomputed in f64.
+    /// Laid out as the shaders' `HsuParams` (`shaders/hsu.wgsl`): 4-byte fields only, flags as u32.
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug)]
+    pub struct HsuParams<R> {
+        /// 1: the gas unit; 0: the linear test spring.
+        pub spring_is_gas: u32,
+        /// 1: the linear test dashpot; 0: the conductance network.
+        pub damper_is_linear: u32,
+        pub arm_length_m: R,
+        /// 1/L_a, 1/m.
+        pub inv_arm_length_per_m: R,
+        pub sin_arm_rebound: R,
+        /// cos β and sin β of the crank phase.
+        pub cos_crank_phase: R,
+        pub sin_crank_phase: R,
+        pub crank_radius_m: R,
+        pub rod_length_m: R,
+        pub piston_offset_m: R,
+        /// s(φ_r), piston position at full rebound, m.
+        pub piston_position_rebound_m: R,
+        /// δ_max = L_a (sin θ_b − sin θ_r), m.
+        pub travel_max_m: R,
+        pub piston_area_m2: R,
+        pub precharge_pa: R,
+        pub gas_volume_m3: R,
+        pub polytropic_index: R,
+        pub ambient_pressure_pa: R,
+        pub linear_stiffness_n_per_m: R,
+        pub linear_damping_ns_per_m: R,
+        /// Conductances, m³/s/√Pa.
+        pub g_bleed: R,
+        pub g_bump: R,
+        pub g_rebound: R,
+        pub g_valve_min: R,
+        pub g_valve_max: R,
+        pub g_port: R,
+        /// 1/g_port².
+        pub inv_g_port_sq: R,
+        pub g_relief_max: R,
+        pub relief_crack_pa: R,
+        pub relief_full_pa: R,
+        /// sqrt(p_full) and 1/(p_full − p_crack).
+        pub sqrt_relief_full_pa: R,
+        pub inv_relief_span_per_pa: R,
+        pub bump_stop_stiffness_n_per_m: R,
+        pub bump_stop_cubic_n_per_m3: R,
+        pub rebound_stop_stiffness_n_per_m: R,
+        pub rebound_stop_cubic_n_per_m3: R,
+        pub stop_damping_ns_per_m: R,
+        pub seal_force_n: R,
+        /// 1/v_ε, s/m.
+        pub inv_friction_velocity_scale_s_per_m: R,
+    } gather
 }
 
 impl<R: Real> HsuParams<R> {

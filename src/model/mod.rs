@@ -1,7 +1,111 @@
-//! The reference model (DESIGN §3).
+//! The reference model (DESIGN §3): the hydro-gas unit and its controller, shared by the
+//! vehicle models, and the vehicle models themselves, one folder each (its Rust and its WGSL
+//! twin side by side). The engines are generic over [`VehicleModel`]; [`with_model`] is the one
+//! place a study's model kind picks the type.
 
 pub mod characteristics;
 pub mod control;
 pub mod hsu;
 pub mod in_plane;
 pub mod quarter_car;
+pub mod road;
+
+use crate::metrics::bands::SeatSpectrum;
+use crate::metrics::Metrics;
+use crate::real::{F32xN, Real, Scalar};
+use crate::study::spec::{Model, ModelKind};
+use road::RoadInput;
+use std::ops::Range;
+
+/// Why a design has no static position inside its travel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NoEquilibrium(pub String);
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunEnd {
+    Ok,
+    /// A non-finite state at this step.
+    Diverged(u32),
+}
+
+/// What a finished run measured: the row's metrics and, for models with more than one unit,
+/// the per-unit detail behind them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Finished {
+    pub end: RunEnd,
+    pub metrics: Metrics,
+    pub in_plane: Option<Box<in_plane::InPlaneMetrics>>,
+}
+
+/// A vehicle model as the engines see it: parameters and run state generic over the number
+/// type (f32, f64, or N f32 lanes), its WGSL twin, and the run's life — prepare, initial,
+/// advance, finish. `advance` is one source for every number type: a lane computes the bits
+/// the one-run f32 path computes.
+pub trait VehicleModel: Send + Sync + 'static {
+    /// The study's `model` value this type serves.
+    const KIND: ModelKind;
+    /// The WGSL modules of the model after the shared ones, in dependency order.
+    const WGSL: &'static [(&'static str, &'static str)];
+    /// WGSL names of the parameter and run-state structs and of the advance function, which
+    /// the shared entry point (`shaders/main.wgsl`) reaches through aliases.
+    const WGSL_PARAMS: &'static str;
+    const WGSL_STATE: &'static str;
+    const WGSL_ADVANCE: &'static str;
+
+    /// One design's parameters: f32 and u32 members only, laid out as the WGSL struct.
+    type Params<R: Real>: Copy + Send + Sync;
+    /// Everything a run carries between steps, resumable at any step.
+    type State<R: Real>: Copy + Send;
+
+    /// Validates the design and solves its static equilibrium (in f64).
+    fn prepare<R: Scalar>(m: &Model) -> Result<Self::Params<R>, NoEquilibrium>;
+    /// The state a run starts from: static equilibrium.
+    fn initial<R: Real>(p: &Self::Params<R>) -> Self::State<R>;
+    /// Advances over steps `steps` (the step counter shared by all lanes), each lane up to its
+    /// `step_end` or until it diverges, with metrics from `metrics_from_step` on; the seat's
+    /// acceleration and a_w go to `bands`.
+    #[allow(clippy::too_many_arguments)]
+    fn advance<R: Real>(
+        p: &Self::Params<R>,
+        road: &impl RoadInput<R>,
+        dt_s: R,
+        run: &mut Self::State<R>,
+        steps: Range<u32>,
+        step_end: R::Count,
+        metrics_from_step: R::Count,
+        bands: &mut impl SeatSpectrum<R>,
+    );
+    /// How lane `lane` ended and what it measured (the seat bands are the caller's).
+    fn finish<R: Real>(p: &Self::Params<R>, run: &Self::State<R>, lane: usize) -> Finished;
+    /// The next step and whether it diverged, of a one-run f32 state (the GPU's read-back).
+    fn progress(run: &Self::State<f32>) -> (u32, bool);
+    /// Cost of one step in quarter-car steps (sizes the GPU's dispatches).
+    fn step_cost(m: &Model) -> u64;
+    /// The track bridges the profile over this length before the wheels meet it, m.
+    fn bridge_m(m: &Model) -> Option<f64>;
+
+    /// N designs' f32 parameters as one lane group's, or None when their discrete settings
+    /// (u32 members) differ.
+    fn gather<const N: usize>(p: [&Self::Params<f32>; N]) -> Option<Self::Params<F32xN<N>>>;
+    /// The discrete settings lanes must share.
+    fn settings(p: &Self::Params<f32>) -> Vec<u32>;
+    /// The f32 instances' bytes, as the GPU shares them.
+    fn params_bytes(p: &[Self::Params<f32>]) -> &[u8];
+    fn state_bytes(s: &[Self::State<f32>]) -> &[u8];
+    fn states_from_bytes(bytes: &[u8]) -> Vec<Self::State<f32>>;
+}
+
+/// Work generic over the vehicle model, handed the study's model by [`with_model`].
+pub trait ModelTask {
+    type Output;
+    fn run<M: VehicleModel>(self) -> Self::Output;
+}
+
+/// Runs `task` with the vehicle model of `kind`: the one match over the model kinds.
+pub fn with_model<T: ModelTask>(kind: ModelKind, task: T) -> T::Output {
+    match kind {
+        ModelKind::QuarterCar => task.run::<quarter_car::QuarterCar>(),
+        ModelKind::InPlane => task.run::<in_plane::InPlane>(),
+    }
+}

@@ -1,10 +1,13 @@
-// Entry point of the in-plane engine: one invocation per run, a chunk of steps per dispatch,
-// the state in `states` between dispatches (as quarter_car_main.wgsl).
+// The entry point of every model: one invocation per run, advancing its state by at most
+// `chunk.steps` steps per dispatch (short dispatches keep GPU watchdogs quiet); the state stays
+// in `states` between dispatches. `ModelParams`, `ModelRunState` and `model_advance` name the
+// model's structs and advance function (written by src/engine/shaders.rs); twin of the run loop
+// of src/engine/cpu.rs.
 
-@group(0) @binding(0) var<storage, read> designs: array<InPlaneParams>;
+@group(0) @binding(0) var<storage, read> designs: array<ModelParams>;
 @group(0) @binding(1) var<storage, read> run_specs: array<RunSpec>;
 @group(0) @binding(2) var<storage, read> terrain_bank: array<f32>;
-@group(0) @binding(3) var<storage, read_write> states: array<InPlaneRunState>;
+@group(0) @binding(3) var<storage, read_write> states: array<ModelRunState>;
 @group(0) @binding(4) var<uniform> chunk: Chunk;
 
 @compute @workgroup_size(64)
@@ -25,7 +28,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (SEAT_BANDS) {
         bands = band_states[i];
     }
-    in_plane_advance(p, spec.road, spec.dt_s, &run, step_end, spec.metrics_from_step, spec.design, &bands);
+    model_advance(p, spec.road, spec.dt_s, &run, step_end, spec.metrics_from_step, spec.design, &bands);
     states[i] = run;
     if (SEAT_BANDS) {
         band_states[i] = bands;

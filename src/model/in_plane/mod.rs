@@ -15,42 +15,46 @@ use crate::model::control::{
     control_update, initial_valve_opening, valve_is_state, ControlParams, ControllerState,
 };
 use crate::model::hsu::{kinematics, spring_force_n, unit_force, HsuParams};
-use crate::model::quarter_car::{unilateral_contact_n, NoEquilibrium, Road, RunEnd};
-use crate::real::{Count, KahanSum, Mask, Real, Scalar};
-use crate::study::spec::{Model, G_MPS2, MAX_STATIONS};
+use crate::model::quarter_car::unilateral_contact_n;
+use crate::model::road::{Road, RoadInput};
+use crate::model::{Finished, NoEquilibrium, RunEnd, VehicleModel};
+use crate::real::{Count, F32xN, KahanSum, Mask, Real, Scalar};
+use crate::study::spec::{Model, ModelKind, G_MPS2, MAX_STATIONS};
 
 /// Units per station (left and right, lumped).
 pub const UNITS_PER_STATION: f64 = 2.0;
 
-/// In-plane parameters in the engine's precision (the shaders' `InPlaneParams`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug)]
-pub struct InPlaneParams<R> {
-    pub hsu: HsuParams<R>,
-    pub control: ControlParams<R>,
-    pub stations: u32,
-    pub valve_is_state: u32,
-    pub hull_mass_kg: R,
-    pub inv_hull_mass_per_kg: R,
-    pub inv_pitch_inertia_per_kgm2: R,
-    /// Lumped (two-wheel) unsprung mass, contact stiffness and damping of a station.
-    pub inv_station_unsprung_mass_per_kg: R,
-    pub station_unsprung_mass_kg: R,
-    pub station_contact_stiffness_n_per_m: R,
-    pub station_contact_damping_ns_per_m: R,
-    pub gravity_mps2: R,
-    pub driver_position_m: R,
-    /// a_i, m.
-    pub station_position_m: [R; MAX_STATIONS],
-    /// a_1 − a_i: how far behind the front station station i meets the terrain, m.
-    pub front_offset_m: [R; MAX_STATIONS],
-    /// δ at static equilibrium, m.
-    pub static_travel_m: [R; MAX_STATIONS],
-    /// Static contact deflection and force of the lumped station (m, N).
-    pub static_contact_deflection_m: [R; MAX_STATIONS],
-    pub static_contact_force_n: [R; MAX_STATIONS],
-    /// The seat's comfort filters.
-    pub comfort: ComfortFilters<R>,
+crate::shared_struct! {
+    /// In-plane parameters in the engine's precision (the shaders' `InPlaneParams`).
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug)]
+    pub struct InPlaneParams<R> {
+        pub hsu: HsuParams<R>,
+        pub control: ControlParams<R>,
+        pub stations: u32,
+        pub valve_is_state: u32,
+        pub hull_mass_kg: R,
+        pub inv_hull_mass_per_kg: R,
+        pub inv_pitch_inertia_per_kgm2: R,
+        /// Lumped (two-wheel) unsprung mass, contact stiffness and damping of a station.
+        pub inv_station_unsprung_mass_per_kg: R,
+        pub station_unsprung_mass_kg: R,
+        pub station_contact_stiffness_n_per_m: R,
+        pub station_contact_damping_ns_per_m: R,
+        pub gravity_mps2: R,
+        pub driver_position_m: R,
+        /// a_i, m.
+        pub station_position_m: [R; MAX_STATIONS],
+        /// a_1 − a_i: how far behind the front station station i meets the terrain, m.
+        pub front_offset_m: [R; MAX_STATIONS],
+        /// δ at static equilibrium, m.
+        pub static_travel_m: [R; MAX_STATIONS],
+        /// Static contact deflection and force of the lumped station (m, N).
+        pub static_contact_deflection_m: [R; MAX_STATIONS],
+        pub static_contact_force_n: [R; MAX_STATIONS],
+        /// The seat's comfort filters.
+        pub comfort: ComfortFilters<R>,
+    } gather
 }
 
 // SAFETY: `#[repr(C)]` of 4-byte fields only (f32, u32 and arrays of f32): no padding.
@@ -207,17 +211,19 @@ impl<R: Real> InPlaneParams<R> {
     }
 }
 
-/// Dynamic state: hull heave and pitch from static, and per station the wheel and its valve.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct InPlaneState<R> {
-    pub hull_z_m: R,
-    pub hull_v_mps: R,
-    pub pitch_rad: R,
-    pub pitch_rate_radps: R,
-    pub wheel_z_m: [R; MAX_STATIONS],
-    pub wheel_v_mps: [R; MAX_STATIONS],
-    pub valve_opening: [R; MAX_STATIONS],
+crate::shared_struct! {
+    /// Dynamic state: hull heave and pitch from static, and per station the wheel and its valve.
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    pub struct InPlaneState<R> {
+        pub hull_z_m: R,
+        pub hull_v_mps: R,
+        pub pitch_rad: R,
+        pub pitch_rate_radps: R,
+        pub wheel_z_m: [R; MAX_STATIONS],
+        pub wheel_v_mps: [R; MAX_STATIONS],
+        pub valve_opening: [R; MAX_STATIONS],
+    }
 }
 
 /// What one station does at an instant: the quarter-car's outputs, with the hull above the
@@ -236,16 +242,14 @@ pub struct InPlaneOutputs<R: Real> {
 
 /// The roads under the stations at time t: station i reads x = V t − (a_1 − a_i).
 #[inline(always)]
-pub fn station_roads<R: Scalar>(
+pub fn station_roads<R: Real>(
     p: &InPlaneParams<R>,
-    road: &Road<R>,
+    road: &impl RoadInput<R>,
     t_s: R,
 ) -> [(R, R); MAX_STATIONS] {
     std::array::from_fn(|i| {
         if i < p.stations as usize {
-            let x_m = road.speed_mps * t_s - p.front_offset_m[i];
-            let (z, slope) = crate::terrain::terrain_sample(road.z_m, road.cells_per_m, x_m);
-            (z, road.speed_mps * slope)
+            road.road_behind(t_s, p.front_offset_m[i])
         } else {
             (R::ZERO, R::ZERO)
         }
@@ -409,10 +413,10 @@ fn in_plane_rk4_combine<R: Real>(
 /// Classical RK4 over one step from t_k = k dt; returns the new state and the outputs at the
 /// step's start.
 #[inline(always)]
-pub fn in_plane_rk4_step<R: Scalar>(
+pub fn in_plane_rk4_step<R: Real>(
     p: &InPlaneParams<R>,
     x: &InPlaneState<R>,
-    road: &Road<R>,
+    road: &impl RoadInput<R>,
     step: u32,
     dt_s: R,
     valve_cmd: &[R; MAX_STATIONS],
@@ -428,17 +432,19 @@ pub fn in_plane_rk4_step<R: Scalar>(
     (in_plane_rk4_combine(x, dt_s, [&k1, &k2, &k3, &k4]), out)
 }
 
-/// Sums and peaks at the driver's seat and of the pitch motion.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct SeatAccumulator<R: Real> {
-    samples: R::Count,
-    accel_sq: KahanSum<R>,
-    accel_peak: R,
-    pitch_rate_sq: KahanSum<R>,
-    pitch_rate_peak: R,
-    pitch_accel_sq: KahanSum<R>,
-    pitch_accel_peak: R,
+crate::shared_struct! {
+    /// Sums and peaks at the driver's seat and of the pitch motion.
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct SeatAccumulator<R: Real> {
+        samples: R::Count,
+        accel_sq: KahanSum<R>,
+        accel_peak: R,
+        pitch_rate_sq: KahanSum<R>,
+        pitch_rate_peak: R,
+        pitch_accel_sq: KahanSum<R>,
+        pitch_accel_peak: R,
+    }
 }
 
 impl<R: Real> SeatAccumulator<R> {
@@ -498,19 +504,21 @@ pub struct SeatMetrics {
     pub pitch_accel_peak_radps2: f64,
 }
 
-/// Everything an in-plane run carries between steps.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct InPlaneRunState<R: Real> {
-    pub x: InPlaneState<R>,
-    pub ctrl: [ControllerState<R>; MAX_STATIONS],
-    pub station: [Accumulator<R>; MAX_STATIONS],
-    pub seat: SeatAccumulator<R>,
-    /// Hull acceleration above each station at the previous step (the controllers' sensors).
-    pub hull_accel_mps2: [R; MAX_STATIONS],
-    pub step: R::Count,
-    pub diverged: R::Count,
-    pub comfort: ComfortState<R>,
+crate::shared_struct! {
+    /// Everything an in-plane run carries between steps.
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct InPlaneRunState<R: Real> {
+        pub x: InPlaneState<R>,
+        pub ctrl: [ControllerState<R>; MAX_STATIONS],
+        pub station: [Accumulator<R>; MAX_STATIONS],
+        pub seat: SeatAccumulator<R>,
+        /// Hull acceleration above each station at the previous step (the controllers' sensors).
+        pub hull_accel_mps2: [R; MAX_STATIONS],
+        pub step: R::Count,
+        pub diverged: R::Count,
+        pub comfort: ComfortState<R>,
+    }
 }
 
 /// Metrics of a finished in-plane run: the seat and pitch, and each station's unit.
@@ -544,23 +552,46 @@ pub fn in_plane_initial_state<R: Real>(p: &InPlaneParams<R>) -> InPlaneRunState<
     }
 }
 
-/// Advances an in-plane run to `step_end` (or until it diverges), in the quarter-car's order
-/// per step: every station's controller, the RK4 step, the metrics samples from
-/// `metrics_from_step` on, and `observe(step, state, outputs)` for traces.
+/// `a` where `m` is set, else `b`, component-wise.
+#[inline(always)]
+fn in_plane_select<R: Real>(m: R::Mask, a: &InPlaneState<R>, b: &InPlaneState<R>) -> InPlaneState<R> {
+    let arr = |a: &[R; MAX_STATIONS], b: &[R; MAX_STATIONS]| -> [R; MAX_STATIONS] {
+        std::array::from_fn(|i| R::select(m, a[i], b[i]))
+    };
+    InPlaneState {
+        hull_z_m: R::select(m, a.hull_z_m, b.hull_z_m),
+        hull_v_mps: R::select(m, a.hull_v_mps, b.hull_v_mps),
+        pitch_rad: R::select(m, a.pitch_rad, b.pitch_rad),
+        pitch_rate_radps: R::select(m, a.pitch_rate_radps, b.pitch_rate_radps),
+        wheel_z_m: arr(&a.wheel_z_m, &b.wheel_z_m),
+        wheel_v_mps: arr(&a.wheel_v_mps, &b.wheel_v_mps),
+        valve_opening: arr(&a.valve_opening, &b.valve_opening),
+    }
+}
+
+/// Advances an in-plane run over steps `steps` (the counter shared by all lanes), lane by lane
+/// up to its `step_end` or until it diverges, in the quarter-car's order per step: every
+/// station's controller, the RK4 step, the metrics samples from `metrics_from_step` on, and
+/// `observe(step, state, outputs)` for traces. A lane that has ended keeps its state and metrics.
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub fn in_plane_advance<R: Scalar>(
+pub fn in_plane_advance<R: Real>(
     p: &InPlaneParams<R>,
-    road: &Road<R>,
+    road: &impl RoadInput<R>,
     dt_s: R,
     run: &mut InPlaneRunState<R>,
-    step_end: u32,
-    metrics_from_step: u32,
+    steps: std::ops::Range<u32>,
+    step_end: R::Count,
+    metrics_from_step: R::Count,
     bands: &mut impl SeatSpectrum<R>,
     mut observe: impl FnMut(u32, &InPlaneState<R>, &InPlaneOutputs<R>),
 ) {
     let n = p.stations as usize;
-    while run.step < step_end && run.diverged == 0 {
-        let step = run.step;
+    for step in steps {
+        let active = step_end.above(step) & !run.diverged.nonzero();
+        if !active.any() {
+            break;
+        }
         let x = run.x;
         let mut x_step = x;
         let mut cmd = [R::ZERO; MAX_STATIONS];
@@ -585,77 +616,72 @@ pub fn in_plane_advance<R: Scalar>(
         }
         let (next, out) = in_plane_rk4_step(p, &x_step, road, step, dt_s, &cmd);
         observe(step, &x_step, &out);
-        let aw = run.comfort.comfort_sample(
-            &p.comfort,
+        let sampled = active & !metrics_from_step.above(step);
+        let aw = run
+            .comfort
+            .comfort_sample(&p.comfort, out.seat_accel_mps2, active, sampled);
+        bands.sample(out.seat_accel_mps2, aw, active, sampled);
+        run.seat.sample(
             out.seat_accel_mps2,
-            true,
-            step >= metrics_from_step,
+            x_step.pitch_rate_radps,
+            out.pitch_accel_radps2,
+            sampled,
         );
-        bands.sample(out.seat_accel_mps2, aw, true, step >= metrics_from_step);
-        if step >= metrics_from_step {
-            run.seat.sample(
-                out.seat_accel_mps2,
-                x_step.pitch_rate_radps,
-                out.pitch_accel_radps2,
-                true,
+        for i in 0..n {
+            let s = &out.station[i];
+            run.station[i].sample(
+                &s.sample(p.static_travel_m[i], &run.ctrl[i]),
+                p.static_contact_force_n[i],
+                sampled,
             );
-            for i in 0..n {
-                let s = &out.station[i];
-                run.station[i].sample(
-                    &s.sample(p.static_travel_m[i], &run.ctrl[i]),
-                    p.static_contact_force_n[i],
-                    true,
-                );
-            }
         }
         for i in 0..n {
             run.hull_accel_mps2[i] = out.station[i].hull_accel_mps2;
         }
         let mut finite = next.hull_z_m.is_finite()
-            && next.hull_v_mps.is_finite()
-            && next.pitch_rad.is_finite()
-            && next.pitch_rate_radps.is_finite();
+            & next.hull_v_mps.is_finite()
+            & next.pitch_rad.is_finite()
+            & next.pitch_rate_radps.is_finite();
         for i in 0..n {
             finite = finite
-                && next.wheel_z_m[i].is_finite()
-                && next.wheel_v_mps[i].is_finite()
-                && next.valve_opening[i].is_finite();
+                & next.wheel_z_m[i].is_finite()
+                & next.wheel_v_mps[i].is_finite()
+                & next.valve_opening[i].is_finite();
         }
-        if finite {
-            run.x = next;
-            run.step = step + 1;
-        } else {
-            run.diverged = 1;
-        }
+        let advanced = active & finite;
+        run.x = in_plane_select(advanced, &next, &x);
+        run.step = R::Count::select(advanced, R::Count::splat(step + 1), run.step);
+        run.diverged = R::Count::select(active & !finite, R::Count::splat(1), run.diverged);
     }
 }
 
-/// How a finished in-plane run state ended, and its metrics.
-pub fn in_plane_finish<R: Scalar>(
+/// How lane `lane` of a finished in-plane run state ended, and its metrics.
+pub fn in_plane_finish<R: Real>(
     p: &InPlaneParams<R>,
     run: &InPlaneRunState<R>,
+    lane: usize,
 ) -> (RunEnd, InPlaneMetrics) {
-    let end = if run.diverged != 0 {
-        RunEnd::Diverged(run.step)
+    let end = if run.diverged.lane(lane) != 0 {
+        RunEnd::Diverged(run.step.lane(lane))
     } else {
         RunEnd::Ok
     };
-    let travel_max_m = p.hsu.travel_max_m.lane(0);
+    let travel_max_m = p.hsu.travel_max_m.lane(lane);
     let stations = (0..p.stations as usize)
         .map(|i| {
             run.station[i].finish(
-                0,
-                p.static_travel_m[i].lane(0),
+                lane,
+                p.static_travel_m[i].lane(lane),
                 travel_max_m,
-                p.static_contact_force_n[i].lane(0),
+                p.static_contact_force_n[i].lane(lane),
             )
         })
         .collect();
     (
         end,
         InPlaneMetrics {
-            seat: run.seat.finish(0),
-            comfort: run.comfort.finish(&p.comfort, 0),
+            seat: run.seat.finish(lane),
+            comfort: run.comfort.finish(&p.comfort, lane),
             bands: None,
             stations,
         },
@@ -678,12 +704,13 @@ pub fn simulate_in_plane<R: Scalar>(
         road,
         dt_s,
         &mut run,
+        0..steps,
         steps,
         metrics_from_step,
         &mut NoBands,
         observe,
     );
-    in_plane_finish(p, &run)
+    in_plane_finish(p, &run, 0)
 }
 
 /// Natural frequencies (Hz) and mode shapes of the in-plane vehicle linearised at static, from
@@ -857,5 +884,90 @@ fn rotate_rows(m: &mut [Vec<f64>], p: usize, q: usize, c: f64, s: f64) {
     for (k, (x, y)) in rp.iter().zip(&rq).enumerate() {
         m[p][k] = c * x - s * y;
         m[q][k] = s * x + c * y;
+    }
+}
+
+/// The in-plane vehicle as the engines run it.
+pub struct InPlane;
+
+impl VehicleModel for InPlane {
+    const KIND: ModelKind = ModelKind::InPlane;
+    const WGSL: &'static [(&'static str, &'static str)] = &[
+        (
+            "quarter_car.wgsl",
+            include_str!("../quarter_car/quarter_car.wgsl"),
+        ),
+        ("in_plane.wgsl", include_str!("in_plane.wgsl")),
+    ];
+    const WGSL_PARAMS: &'static str = "InPlaneParams";
+    const WGSL_STATE: &'static str = "InPlaneRunState";
+    const WGSL_ADVANCE: &'static str = "in_plane_advance";
+    type Params<R: Real> = InPlaneParams<R>;
+    type State<R: Real> = InPlaneRunState<R>;
+
+    fn prepare<R: Scalar>(m: &Model) -> Result<InPlaneParams<R>, NoEquilibrium> {
+        InPlaneParams::new(m)
+    }
+    #[inline(always)]
+    fn initial<R: Real>(p: &InPlaneParams<R>) -> InPlaneRunState<R> {
+        in_plane_initial_state(p)
+    }
+    #[inline(always)]
+    fn advance<R: Real>(
+        p: &InPlaneParams<R>,
+        road: &impl RoadInput<R>,
+        dt_s: R,
+        run: &mut InPlaneRunState<R>,
+        steps: std::ops::Range<u32>,
+        step_end: R::Count,
+        metrics_from_step: R::Count,
+        bands: &mut impl SeatSpectrum<R>,
+    ) {
+        in_plane_advance(
+            p,
+            road,
+            dt_s,
+            run,
+            steps,
+            step_end,
+            metrics_from_step,
+            bands,
+            |_, _, _| {},
+        )
+    }
+    fn finish<R: Real>(p: &InPlaneParams<R>, run: &InPlaneRunState<R>, lane: usize) -> Finished {
+        let (end, m) = in_plane_finish(p, run, lane);
+        Finished {
+            end,
+            metrics: m.summary(),
+            in_plane: Some(Box::new(m)),
+        }
+    }
+    fn progress(run: &InPlaneRunState<f32>) -> (u32, bool) {
+        (run.step, run.diverged != 0)
+    }
+    fn step_cost(m: &Model) -> u64 {
+        1 + m.in_plane.station_positions_m.len() as u64
+    }
+    fn bridge_m(m: &Model) -> Option<f64> {
+        Some(m.in_plane.track_contact_length_m)
+    }
+    #[inline(always)]
+    fn gather<const N: usize>(p: [&InPlaneParams<f32>; N]) -> Option<InPlaneParams<F32xN<N>>> {
+        crate::layout::Gather::<N>::gather(p)
+    }
+    fn settings(p: &InPlaneParams<f32>) -> Vec<u32> {
+        let mut out = Vec::new();
+        crate::layout::Gather::<1>::settings(p, &mut out);
+        out
+    }
+    fn params_bytes(p: &[InPlaneParams<f32>]) -> &[u8] {
+        bytemuck::cast_slice(p)
+    }
+    fn state_bytes(s: &[InPlaneRunState<f32>]) -> &[u8] {
+        bytemuck::cast_slice(s)
+    }
+    fn states_from_bytes(bytes: &[u8]) -> Vec<InPlaneRunState<f32>> {
+        bytemuck::pod_collect_to_vec(bytes)
     }
 }

@@ -50,7 +50,7 @@ struct StationRoads {
     rate_mps: array<f32, 8>,
 }
 
-fn station_roads(p: InPlaneParams, road: Road, t_s: f32) -> StationRoads {
+fn station_roads(p: InPlaneParams, road: BankRoad, t_s: f32) -> StationRoads {
     var front = p.front_offset_m;
     var r: StationRoads;
     for (var i = 0u; i < MAX_STATIONS; i = i + 1u) {
@@ -162,7 +162,7 @@ struct InPlaneStep {
     out: InPlaneOutputs,
 }
 
-fn in_plane_rk4_step(p: InPlaneParams, x: InPlaneState, road: Road, step: u32, dt_s: f32, valve_cmd: array<f32, 8>) -> InPlaneStep {
+fn in_plane_rk4_step(p: InPlaneParams, x: InPlaneState, road: BankRoad, step: u32, dt_s: f32, valve_cmd: array<f32, 8>) -> InPlaneStep {
     let half = 0.5;
     let r0 = station_roads(p, road, f32(step) * dt_s);
     let rh = station_roads(p, road, (f32(step) + half) * dt_s);
@@ -206,7 +206,7 @@ struct InPlaneRunState {
 }
 
 // With SEAT_BANDS, `bands` holds the run's band states and `design` indexes its band filters.
-fn in_plane_advance(p: InPlaneParams, road: Road, dt_s: f32, run: ptr<function, InPlaneRunState>, step_end: u32, metrics_from_step: u32, design: u32, bands: ptr<function, BandState>) {
+fn in_plane_advance(p: InPlaneParams, road: BankRoad, dt_s: f32, run: ptr<function, InPlaneRunState>, step_end: u32, metrics_from_step: u32, design: u32, bands: ptr<function, BandState>) {
     var pos = p.station_position_m;
     var travel0 = p.static_travel_m;
     var contact0 = p.static_contact_force_n;

@@ -90,7 +90,7 @@ fn state_axpy(x: QuarterCarState, h: f32, k: QuarterCarState) -> QuarterCarState
     );
 }
 
-fn road_input(road: Road, t_s: f32) -> vec2<f32> {
+fn road_input(road: BankRoad, t_s: f32) -> vec2<f32> {
     let zs = terrain_sample(road, road.speed_mps * t_s);
     return vec2<f32>(zs.x, road.speed_mps * zs.y);
 }
@@ -99,7 +99,7 @@ fn rk4_sum(a: f32, b: f32, c: f32, d: f32) -> f32 {
     return a + 2.0 * b + 2.0 * c + d;
 }
 
-fn road_at_step(road: Road, step: u32, dt_s: f32) -> vec2<f32> {
+fn road_at_step(road: BankRoad, step: u32, dt_s: f32) -> vec2<f32> {
     return road_input(road, f32(step) * dt_s);
 }
 
@@ -109,7 +109,7 @@ struct Step {
     road_end: vec2<f32>,
 }
 
-fn quarter_car_rk4_step(p: QuarterCarParams, x: QuarterCarState, road: Road, road_start: vec2<f32>, step: u32, dt_s: f32, valve_cmd: f32) -> Step {
+fn quarter_car_rk4_step(p: QuarterCarParams, x: QuarterCarState, road: BankRoad, road_start: vec2<f32>, step: u32, dt_s: f32, valve_cmd: f32) -> Step {
     let half = 0.5;
     let t_half = (f32(step) + half) * dt_s;
     let r0 = road_start;
@@ -147,7 +147,7 @@ fn is_finite(v: f32) -> bool {
 }
 
 // With SEAT_BANDS, `bands` holds the run's band states and `design` indexes its band filters.
-fn quarter_car_advance(p: QuarterCarParams, road: Road, dt_s: f32, run: ptr<function, RunState>, step_end: u32, metrics_from_step: u32, design: u32, bands: ptr<function, BandState>) {
+fn quarter_car_advance(p: QuarterCarParams, road: BankRoad, dt_s: f32, run: ptr<function, RunState>, step_end: u32, metrics_from_step: u32, design: u32, bands: ptr<function, BandState>) {
     let static_contact_n = static_contact_force_n(p);
     var road_start = road_at_step(road, (*run).step, dt_s);
     while ((*run).step < step_end && (*run).diverged == 0u) {

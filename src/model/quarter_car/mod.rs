@@ -11,42 +11,42 @@ use crate::model::control::{
     control_update, initial_valve_opening, valve_is_state, ControlParams, ControllerState,
 };
 use crate::model::hsu::{kinematics, spring_force_n, unit_force, HsuParams};
-use crate::real::{Count, F32x8, Mask, Real, Scalar, LANES};
-use crate::study::spec::{Model, G_MPS2};
-use crate::terrain::terrain_sample;
+pub use crate::model::road::{LaneRoads, Road, RoadInput};
+use crate::model::{Finished, VehicleModel};
+pub use crate::model::{NoEquilibrium, RunEnd};
+use crate::real::{Count, F32xN, Mask, Real, Scalar};
+use crate::study::spec::{Model, ModelKind, G_MPS2};
 
-/// Quarter-car parameters in the engine's precision, laid out as the shaders' `QuarterCarParams`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug)]
-pub struct QuarterCarParams<R> {
-    pub hsu: HsuParams<R>,
-    pub control: ControlParams<R>,
-    pub sprung_mass_kg: R,
-    pub unsprung_mass_kg: R,
-    /// 1/m_s and 1/m_u, 1/kg.
-    pub inv_sprung_mass_per_kg: R,
-    pub inv_unsprung_mass_per_kg: R,
-    pub contact_stiffness_n_per_m: R,
-    pub contact_damping_ns_per_m: R,
-    pub gravity_mps2: R,
-    /// δ at static equilibrium, m.
-    pub static_travel_m: R,
-    /// d_t = (m_s + m_u) g / k_t, m.
-    pub static_contact_deflection_m: R,
-    /// 1 when the valve opening is an integrated state (the PID valve's first-order lag).
-    pub valve_is_state: u32,
-    /// The seat's (sprung mass's) comfort filters.
-    pub comfort: ComfortFilters<R>,
+crate::shared_struct! {
+    /// Quarter-car parameters in the engine's precision, laid out as the shaders' `QuarterCarParams`.
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug)]
+    pub struct QuarterCarParams<R> {
+        pub hsu: HsuParams<R>,
+        pub control: ControlParams<R>,
+        pub sprung_mass_kg: R,
+        pub unsprung_mass_kg: R,
+        /// 1/m_s and 1/m_u, 1/kg.
+        pub inv_sprung_mass_per_kg: R,
+        pub inv_unsprung_mass_per_kg: R,
+        pub contact_stiffness_n_per_m: R,
+        pub contact_damping_ns_per_m: R,
+        pub gravity_mps2: R,
+        /// δ at static equilibrium, m.
+        pub static_travel_m: R,
+        /// d_t = (m_s + m_u) g / k_t, m.
+        pub static_contact_deflection_m: R,
+        /// 1 when the valve opening is an integrated state (the PID valve's first-order lag).
+        pub valve_is_state: u32,
+        /// The seat's (sprung mass's) comfort filters.
+        pub comfort: ComfortFilters<R>,
+    } gather
 }
 
 // SAFETY: `#[repr(C)]` structs of 4-byte fields only (f32 and u32, nested likewise): no padding,
 // every bit pattern valid.
 unsafe impl bytemuck::Zeroable for QuarterCarParams<f32> {}
 unsafe impl bytemuck::Pod for QuarterCarParams<f32> {}
-
-/// Why a design has no static position inside its travel.
-#[derive(Clone, Debug, PartialEq)]
-pub struct NoEquilibrium(pub String);
 
 /// Static travel δ_s where the spring carries `load_n`, by safeguarded Newton on [0, δ_max]
 /// (f64). The spring force must rise through the load inside the travel.
@@ -121,14 +121,16 @@ impl<R: Real> QuarterCarParams<R> {
     }
 }
 
-/// Dynamic state: displacements from static equilibrium, velocities, and the valve opening.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct QuarterCarState<R> {
-    pub hull_z_m: R,
-    pub hull_v_mps: R,
-    pub wheel_z_m: R,
-    pub wheel_v_mps: R,
-    pub valve_opening: R,
+crate::shared_struct! {
+    /// Dynamic state: displacements from static equilibrium, velocities, and the valve opening.
+    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    pub struct QuarterCarState<R> {
+        pub hull_z_m: R,
+        pub hull_v_mps: R,
+        pub wheel_z_m: R,
+        pub wheel_v_mps: R,
+        pub valve_opening: R,
+    }
 }
 
 /// What the derivative also knows at a state (also what each in-plane station reports, where
@@ -260,71 +262,6 @@ pub fn state_axpy<R: Real>(
     }
 }
 
-/// A stored profile driven over at constant speed from x = 0.
-#[derive(Clone, Copy, Debug)]
-pub struct Road<'a, R> {
-    pub z_m: &'a [R],
-    /// 1/spacing of the stored samples, 1/m.
-    pub cells_per_m: R,
-    pub speed_mps: R,
-}
-
-/// The road under the wheel at time t: (z m, ż = V dz/dx m/s).
-pub trait RoadInput<R: Real> {
-    fn road_input(&self, t_s: R) -> (R, R);
-}
-
-impl<R: Scalar> RoadInput<R> for Road<'_, R> {
-    #[inline(always)]
-    fn road_input(&self, t_s: R) -> (R, R) {
-        let (z, slope) = terrain_sample(self.z_m, self.cells_per_m, self.speed_mps * t_s);
-        (z, self.speed_mps * slope)
-    }
-}
-
-/// Eight roads, one per lane of [`F32x8`]: the arithmetic of [`terrain_sample`] done for all
-/// lanes at once, with each lane's two samples loaded from its own profile.
-#[derive(Clone, Copy, Debug)]
-pub struct LaneRoads<'a> {
-    pub z_m: [&'a [f32]; LANES],
-    pub cells_per_m: F32x8,
-    pub speed_mps: F32x8,
-    /// Index of each profile's last sample, as f32.
-    pub last: F32x8,
-}
-
-impl<'a> LaneRoads<'a> {
-    pub fn new(roads: [Road<'a, f32>; LANES]) -> Self {
-        LaneRoads {
-            z_m: roads.map(|r| r.z_m),
-            cells_per_m: F32x8(roads.map(|r| r.cells_per_m)),
-            speed_mps: F32x8(roads.map(|r| r.speed_mps)),
-            last: F32x8(roads.map(|r| (r.z_m.len() - 1) as f32)),
-        }
-    }
-}
-
-impl RoadInput<F32x8> for LaneRoads<'_> {
-    #[inline(always)]
-    fn road_input(&self, t_s: F32x8) -> (F32x8, F32x8) {
-        let cell = (self.speed_mps * t_s * self.cells_per_m).max(F32x8::ZERO);
-        let beyond = cell.ge(self.last);
-        let (mut z0, mut z1, mut z_last, mut base) =
-            (F32x8::ZERO, F32x8::ZERO, F32x8::ZERO, F32x8::ZERO);
-        for i in 0..LANES {
-            let z = self.z_m[i];
-            let last = z.len() - 1;
-            let k = (cell.0[i] as usize).min(last - 1);
-            (z0.0[i], z1.0[i], z_last.0[i], base.0[i]) = (z[k], z[k + 1], z[last], k as f32);
-        }
-        let frac = (cell - base).min(F32x8::ONE);
-        let slope = (z1 - z0) * self.cells_per_m;
-        let z = F32x8::select(beyond, z_last, z0 + frac * (z1 - z0));
-        let slope = F32x8::select(beyond, F32x8::ZERO, slope);
-        (z, self.speed_mps * slope)
-    }
-}
-
 /// `a` where `m` is set, else `b`, component-wise.
 #[inline(always)]
 pub fn state_select<R: Real>(
@@ -405,29 +342,23 @@ pub fn quarter_car_rk4_step<R: Real>(
     (next, out, (r1, v1))
 }
 
-/// How a run ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RunEnd {
-    Ok,
-    /// A non-finite state at this step.
-    Diverged(u32),
-}
-
-/// Everything a run carries between steps, resumable at any step (the shaders' `RunState`,
-/// kept in a storage buffer between dispatches).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct RunState<R: Real> {
-    pub x: QuarterCarState<R>,
-    pub ctrl: ControllerState<R>,
-    pub acc: Accumulator<R>,
-    /// Hull acceleration of the previous step: what an accelerometer gives the controller.
-    pub hull_accel_mps2: R,
-    /// Next step to integrate.
-    pub step: R::Count,
-    /// 1 once the state became non-finite (the run stops at `step`).
-    pub diverged: R::Count,
-    pub comfort: ComfortState<R>,
+crate::shared_struct! {
+    /// Everything a run carries between steps, resumable at any step (the shaders' `RunState`,
+    /// kept in a storage buffer between dispatches).
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct RunState<R: Real> {
+        pub x: QuarterCarState<R>,
+        pub ctrl: ControllerState<R>,
+        pub acc: Accumulator<R>,
+        /// Hull acceleration of the previous step: what an accelerometer gives the controller.
+        pub hull_accel_mps2: R,
+        /// Next step to integrate.
+        pub step: R::Count,
+        /// 1 once the state became non-finite (the run stops at `step`).
+        pub diverged: R::Count,
+        pub comfort: ComfortState<R>,
+    }
 }
 
 // SAFETY: `#[repr(C)]`, 4-byte fields only (f32 and u32, nested likewise): no padding.
@@ -564,4 +495,86 @@ pub fn simulate_quarter_car<R: Scalar>(
         observe,
     );
     quarter_car_finish(p, &run, 0)
+}
+
+/// The quarter-car as the engines run it.
+pub struct QuarterCar;
+
+impl VehicleModel for QuarterCar {
+    const KIND: ModelKind = ModelKind::QuarterCar;
+    const WGSL: &'static [(&'static str, &'static str)] =
+        &[("quarter_car.wgsl", include_str!("quarter_car.wgsl"))];
+    const WGSL_PARAMS: &'static str = "QuarterCarParams";
+    const WGSL_STATE: &'static str = "RunState";
+    const WGSL_ADVANCE: &'static str = "quarter_car_advance";
+    type Params<R: Real> = QuarterCarParams<R>;
+    type State<R: Real> = RunState<R>;
+
+    fn prepare<R: Scalar>(m: &Model) -> Result<QuarterCarParams<R>, NoEquilibrium> {
+        QuarterCarParams::new(m)
+    }
+    #[inline(always)]
+    fn initial<R: Real>(p: &QuarterCarParams<R>) -> RunState<R> {
+        quarter_car_initial_state(p)
+    }
+    #[inline(always)]
+    fn advance<R: Real>(
+        p: &QuarterCarParams<R>,
+        road: &impl RoadInput<R>,
+        dt_s: R,
+        run: &mut RunState<R>,
+        steps: std::ops::Range<u32>,
+        step_end: R::Count,
+        metrics_from_step: R::Count,
+        bands: &mut impl SeatSpectrum<R>,
+    ) {
+        quarter_car_advance(
+            p,
+            road,
+            dt_s,
+            run,
+            steps,
+            step_end,
+            metrics_from_step,
+            bands,
+            |_, _, _, _| {},
+        )
+    }
+    fn finish<R: Real>(p: &QuarterCarParams<R>, run: &RunState<R>, lane: usize) -> Finished {
+        let (end, metrics) = quarter_car_finish(p, run, lane);
+        Finished {
+            end,
+            metrics,
+            in_plane: None,
+        }
+    }
+    fn progress(run: &RunState<f32>) -> (u32, bool) {
+        (run.step, run.diverged != 0)
+    }
+    fn step_cost(_: &Model) -> u64 {
+        1
+    }
+    fn bridge_m(_: &Model) -> Option<f64> {
+        None
+    }
+    #[inline(always)]
+    fn gather<const N: usize>(
+        p: [&QuarterCarParams<f32>; N],
+    ) -> Option<QuarterCarParams<F32xN<N>>> {
+        crate::layout::Gather::<N>::gather(p)
+    }
+    fn settings(p: &QuarterCarParams<f32>) -> Vec<u32> {
+        let mut out = Vec::new();
+        crate::layout::Gather::<1>::settings(p, &mut out);
+        out
+    }
+    fn params_bytes(p: &[QuarterCarParams<f32>]) -> &[u8] {
+        bytemuck::cast_slice(p)
+    }
+    fn state_bytes(s: &[RunState<f32>]) -> &[u8] {
+        bytemuck::cast_slice(s)
+    }
+    fn states_from_bytes(bytes: &[u8]) -> Vec<RunState<f32>> {
+        bytemuck::pod_collect_to_vec(bytes)
+    }
 }
