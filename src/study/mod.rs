@@ -9,6 +9,7 @@ pub mod spec;
 
 use crate::error::{Error, Result};
 use serde::Deserialize;
+pub use spec::read_regular_file;
 use spec::{Control, InPlane, Model, Simulation, StudyInfo, Suspension, Terrain, Vehicle};
 use std::path::{Path, PathBuf};
 
@@ -62,65 +63,11 @@ pub struct Study {
 /// variant lists of a hundred thousand cases.
 pub const MAX_STUDY_BYTES: u64 = 16 << 20;
 
-/// The bytes of the regular file `path`, refused if it holds more than `max_bytes` (even if it
-/// grows while it is read). A directory, a FIFO or a device is refused before it is opened, so
-/// that neither a FIFO nor an endless device can block the read. `what` names the file in
-/// errors (`the study file`, `the profile (key \`terrain.file\`)`).
-pub fn read_regular_file(path: &Path, what: &str, max_bytes: u64) -> Result<Vec<u8>> {
-    use std::io::Read;
-    let cannot = |e: std::io::Error| Error::input(path, format!("cannot read {what}: {e}"));
-    let meta = std::fs::metadata(path).map_err(cannot)?;
-    if !meta.is_file() {
-        return Err(Error::input(
-            path,
-            format!(
-                "expected {what} to be a regular file, got {}",
-                file_kind(meta.file_type())
-            ),
-        ));
-    }
-    let too_big = |got: String| {
-        Error::input(
-            path,
-            format!("expected {what} to hold at most {max_bytes} bytes, got {got}"),
-        )
-    };
-    if meta.len() > max_bytes {
-        return Err(too_big(format!("{} bytes", meta.len())));
-    }
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    std::fs::File::open(path)
-        .and_then(|f| f.take(max_bytes + 1).read_to_end(&mut bytes))
-        .map_err(cannot)?;
-    if bytes.len() as u64 > max_bytes {
-        return Err(too_big("more (it grew while it was read)".into()));
-    }
-    Ok(bytes)
-}
-
-/// What a file that is not a regular file is, for an error.
-fn file_kind(t: std::fs::FileType) -> &'static str {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if t.is_fifo() {
-            return "a named pipe (FIFO)";
-        }
-        if t.is_char_device() {
-            return "a character device";
-        }
-        if t.is_block_device() {
-            return "a block device";
-        }
-        if t.is_socket() {
-            return "a socket";
-        }
-    }
-    if t.is_dir() {
-        "a directory"
-    } else {
-        "neither a regular file nor a directory"
-    }
+/// Checks a model's parameters ([`Model::validate`]) and then its linkage's geometry
+/// ([`crate::model::hsu::validate_geometry`]); the first violation is returned.
+pub fn validate_model(model: &Model) -> std::result::Result<(), spec::RangeError> {
+    model.validate()?;
+    crate::model::hsu::validate_geometry(&model.suspension)
 }
 
 /// A TOML or type error with the dotted key it concerns (serde's path to the value), then
@@ -188,7 +135,7 @@ impl Study {
             terrain: file.terrain,
         };
         let range = |e: spec::RangeError| Error::input(path, e.to_string());
-        base.validate().map_err(range)?;
+        validate_model(&base).map_err(range)?;
         let sample = file
             .sample
             .as_ref()

@@ -2,13 +2,12 @@
 //! set. A run's index fixes its design, terrain and speed, so shards and batches agree.
 
 use super::limits::{self, over, Limits, Size};
-use super::sample::{Method, SampleSpec, Sampler};
-use super::spec::{Model, ModelKind, Terrain, G_MPS2};
+use super::sample::{all_numbers, numbers_or_strings, Method, SampleSpec, Sampler};
+use super::spec::{Model, ModelKind, Samples, Terrain, G_MPS2};
 use super::Study;
 use crate::error::{Error, Result};
 use crate::metrics::boundaries::BoundaryTable;
 use crate::model::characteristics::{linearise, Linearised};
-use crate::terrain::measured::Samples;
 use crate::text::number;
 use toml::Value;
 
@@ -26,17 +25,6 @@ impl Axis {
     pub fn is_numeric(&self) -> bool {
         all_numbers(&self.values)
     }
-}
-
-fn all_numbers(values: &[Value]) -> bool {
-    values
-        .iter()
-        .all(|v| v.as_float().is_some() || v.as_integer().is_some())
-}
-
-/// Whether the values can form one column: all numbers or all strings.
-pub(crate) fn numbers_or_strings(values: &[Value]) -> bool {
-    all_numbers(values) || values.iter().all(|x| x.as_str().is_some())
 }
 
 /// What a design is before it runs.
@@ -763,7 +751,7 @@ impl Plan {
                 }
             }
             let model = resolve(&base, &ov).map_err(&bad)?;
-            let state = match model.validate() {
+            let state = match super::validate_model(&model) {
                 Err(e) => DesignState::Invalid(e.to_string()),
                 Ok(()) => match design_linearisation(&model, model_kind) {
                     Err(e) => DesignState::NoEquilibrium(e.0),

@@ -7,6 +7,18 @@ use crate::terrain::SplitMix64;
 use std::f64::consts::SQRT_2;
 use toml::Value;
 
+/// Whether every value is a number (integer or float).
+pub(crate) fn all_numbers(values: &[Value]) -> bool {
+    values
+        .iter()
+        .all(|v| v.as_float().is_some() || v.as_integer().is_some())
+}
+
+/// Whether the values can form one column: all numbers or all strings.
+pub(crate) fn numbers_or_strings(values: &[Value]) -> bool {
+    all_numbers(values) || values.iter().all(|x| x.as_str().is_some())
+}
+
 /// How points are placed in the unit cube.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
@@ -586,7 +598,7 @@ fn parse_distribution(path: &str, v: &Value) -> Result<Distribution, String> {
                 .filter(|a| !a.is_empty())
                 .ok_or_else(|| format!("{}: expected a non-empty list", key("values")))?
                 .clone();
-            if !super::plan::numbers_or_strings(&values) {
+            if !numbers_or_strings(&values) {
                 return Err(format!(
                     "{}: expected all numbers or all strings",
                     key("values")

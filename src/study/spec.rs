@@ -1,7 +1,11 @@
 //! The study file's parameter tree (serde + TOML) with the documented defaults and the
 //! physical-range checks. Every field is addressable by its dotted path (`suspension.precharge_pa`).
+//! The bottom of the study's layers: it needs no physics, and the model and the terrain read it.
 
+use crate::error::Error;
 use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::sync::Arc;
 
 /// Standard gravity, m/s² (DESIGN §2).
 pub const G_MPS2: f64 = 9.80665;
@@ -509,7 +513,7 @@ pub enum Terrain {
         lead_out_m: f64,
         /// The samples, read by the plan (not part of the study text).
         #[serde(skip)]
-        samples: crate::terrain::measured::Samples,
+        samples: Samples,
     },
     /// A rectangular pothole `depth_m` deep and `length_m` long.
     Pothole {
@@ -518,6 +522,60 @@ pub enum Terrain {
         lead_in_m: f64,
         lead_out_m: f64,
     },
+}
+
+/// Cut-off of the NRMM detrending, cycles/m: a 60 ft (18.288 m) high-pass.
+pub const NRMM_HIGH_PASS_CYCLES_PER_M: f64 = 1.0 / 18.288;
+
+/// The samples of a measured profile: strictly increasing x (m) and z (m), with the SHA-256 of
+/// the file's bytes they were read from (the dataset identity records it). Empty until the
+/// plan reads them ([`Samples::read`], beside the terrain code).
+#[derive(Clone, Debug, Default)]
+pub struct Samples(Option<Arc<Profile>>);
+
+/// What a profile file holds once read.
+#[derive(Debug)]
+struct Profile {
+    x_m: Vec<f64>,
+    z_m: Vec<f64>,
+    sha256: String,
+}
+
+impl Samples {
+    /// Samples read from a file whose bytes hash to `sha256`; `x_m` strictly increasing, at
+    /// least two of them, as long as `z_m`.
+    pub(crate) fn new(x_m: Vec<f64>, z_m: Vec<f64>, sha256: String) -> Samples {
+        Samples(Some(Arc::new(Profile { x_m, z_m, sha256 })))
+    }
+
+    /// SHA-256 of the file the samples were read from (`None` until read).
+    pub fn sha256(&self) -> Option<&str> {
+        self.0.as_ref().map(|p| p.sha256.as_str())
+    }
+
+    /// Distance from the first sample to the last, m.
+    pub fn span_m(&self) -> f64 {
+        match &self.0 {
+            Some(p) => p.x_m[p.x_m.len() - 1] - p.x_m[0],
+            None => 0.0,
+        }
+    }
+
+    /// Elevation `s_m` past the first sample by linear interpolation (held at the ends), m.
+    pub fn elevation_m(&self, s_m: f64) -> f64 {
+        let Some(p) = &self.0 else { return 0.0 };
+        let (x, z) = (&p.x_m, &p.z_m);
+        let xq = x[0] + s_m;
+        let i = x.partition_point(|&v| v <= xq);
+        if i == 0 {
+            return z[0];
+        }
+        if i == x.len() {
+            return z[x.len() - 1];
+        }
+        let f = (xq - x[i - 1]) / (x[i] - x[i - 1]);
+        z[i - 1] + f * (z[i] - z[i - 1])
+    }
 }
 
 fn lead_in() -> f64 {
@@ -865,7 +923,8 @@ impl Checker {
 }
 
 impl Model {
-    /// Checks every parameter against its physical range; the first violation is returned.
+    /// Checks every parameter against its physical range; the first violation is returned. The
+    /// linkage's geometry needs the unit's kinematics: [`crate::study::validate_model`] adds it.
     pub fn validate(&self) -> Result<(), RangeError> {
         if let Ok(tree) = toml::Value::try_from(self) {
             non_finite("", &tree)?;
@@ -1155,7 +1214,7 @@ impl Model {
                         });
                     }
                 }
-                crate::model::hsu::validate_geometry(&self.suspension)
+                Ok(())
             }
         }
     }
@@ -1292,7 +1351,7 @@ impl Terrain {
                 c.check(
                     "terrain.n_max_cycles_per_m",
                     *n_max_cycles_per_m,
-                    *n_max_cycles_per_m > crate::terrain::NRMM_HIGH_PASS_CYCLES_PER_M,
+                    *n_max_cycles_per_m > NRMM_HIGH_PASS_CYCLES_PER_M,
                     "a band reaching above the 60 ft high-pass (1/18.288 m = 0.0547 cycles/m)",
                 );
                 (*lead_in_m, *lead_out_m)
@@ -1393,4 +1452,65 @@ fn spectrum_checks(
         fade_m >= 0.0 && 2.0 * fade_m <= length_m,
         "a fade of at most half the length",
     );
+}
+
+/// The bytes of the regular file `path`, refused if it holds more than `max_bytes` (even if it
+/// grows while it is read). A directory, a FIFO or a device is refused before it is opened, so
+/// that neither a FIFO nor an endless device can block the read. `what` names the file in
+/// errors (`the study file`, `the profile (key \`terrain.file\`)`).
+pub fn read_regular_file(path: &Path, what: &str, max_bytes: u64) -> crate::error::Result<Vec<u8>> {
+    use std::io::Read;
+    let cannot = |e: std::io::Error| Error::input(path, format!("cannot read {what}: {e}"));
+    let meta = std::fs::metadata(path).map_err(cannot)?;
+    if !meta.is_file() {
+        return Err(Error::input(
+            path,
+            format!(
+                "expected {what} to be a regular file, got {}",
+                file_kind(meta.file_type())
+            ),
+        ));
+    }
+    let too_big = |got: String| {
+        Error::input(
+            path,
+            format!("expected {what} to hold at most {max_bytes} bytes, got {got}"),
+        )
+    };
+    if meta.len() > max_bytes {
+        return Err(too_big(format!("{} bytes", meta.len())));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(max_bytes + 1).read_to_end(&mut bytes))
+        .map_err(cannot)?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(too_big("more (it grew while it was read)".into()));
+    }
+    Ok(bytes)
+}
+
+/// What a file that is not a regular file is, for an error.
+fn file_kind(t: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a named pipe (FIFO)";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    if t.is_dir() {
+        "a directory"
+    } else {
+        "neither a regular file nor a directory"
+    }
 }

@@ -2,6 +2,7 @@
 //! spacing and read by linear interpolation; the road's vertical rate is speed × local slope.
 
 use crate::real::{Real, Scalar};
+pub use crate::study::spec::NRMM_HIGH_PASS_CYCLES_PER_M;
 use crate::study::spec::{Amplitudes, Terrain};
 use std::f64::consts::PI;
 
@@ -388,9 +389,6 @@ impl SplitMix64 {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 }
-
-/// Cut-off of the NRMM detrending, cycles/m: a 60 ft (18.288 m) high-pass.
-pub const NRMM_HIGH_PASS_CYCLES_PER_M: f64 = 1.0 / 18.288;
 
 /// The FFT grid of a random section `length_m` long at `spacing_m`: (samples, Δn cycles/m).
 fn section_grid(length_m: f64, spacing_m: f64) -> (usize, f64) {
