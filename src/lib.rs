@@ -11,6 +11,7 @@ pub mod model;
 pub mod output;
 pub mod plot;
 pub mod real;
+pub mod run;
 pub mod study;
 pub mod table;
 pub mod terrain;

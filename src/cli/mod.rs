@@ -18,6 +18,7 @@ mod trace;
 use clap::{Parser, Subcommand};
 use hydrogas::engine::Precision;
 use hydrogas::error::Result;
+use hydrogas::run::Backend;
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
@@ -29,17 +30,6 @@ use std::path::PathBuf;
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
-}
-
-/// Which engine runs the study.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Backend {
-    /// The rayon CPU engine.
-    Cpu,
-    /// A GPU engine (wgpu); fails when none is available.
-    Gpu,
-    /// A hardware GPU if there is one, otherwise the CPU engine.
-    Auto,
 }
 
 #[derive(Subcommand, Debug)]
@@ -316,29 +306,9 @@ fn print_table(lines: &[Vec<String>], indent: &str) {
     }
 }
 
-/// A rayon pool with `threads` workers (all cores when None), at most 4 per core: more only
-/// add switching and memory, so a larger `--threads` is capped with a warning on stderr.
+/// [`hydrogas::run::thread_pool`], its warning on stderr.
 fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
-    const MAX_THREADS_PER_CORE: usize = 4;
-    let mut b = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        if n == 0 {
-            return Err(hydrogas::error::Error::Input {
-                file: "command line".into(),
-                message: "argument `--threads`: expected at least 1 thread, got 0".into(),
-            });
-        }
-        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-        let cap = MAX_THREADS_PER_CORE * cores;
-        if n > cap {
-            eprintln!(
-                "warning: argument `--threads {n}`: more than {MAX_THREADS_PER_CORE} threads per core ({cores} cores); using {cap}"
-            );
-        }
-        b = b.num_threads(n.min(cap));
-    }
-    b.build()
-        .map_err(|e| hydrogas::error::Error::Run(format!("cannot start worker threads: {e}")))
+    hydrogas::run::thread_pool(threads, &|w| eprintln!("warning: {w}"))
 }
 
 pub fn dispatch(cli: Cli) -> Result<()> {
@@ -372,7 +342,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
                         message: "argument `--part-runs`: expected at least 1 run per part".into(),
                     });
                 }
-                Some(run::DatasetArgs {
+                Some(hydrogas::run::Split {
                     part_runs,
                     shard,
                     shards,

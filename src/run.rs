@@ -1,0 +1,846 @@
+//! Running a study to a result file or a dataset directory ([`run_study`]): the engine and its
+//! batches, a writer thread beside the engine, a dataset's shards, parts and resume, and the run
+//! log. What a caller shows of it (progress, notes, warnings) and when it stops go through an
+//! [`Observer`]; `hydrogas run` is this module with argument handling and printing around it.
+
+use crate::engine::cpu::{CpuPrecision, Prepared};
+use crate::engine::gpu::GpuEngine;
+use crate::engine::{run_batch, Engine, Precision, RunResult, Status};
+use crate::error::{Error, Result};
+use crate::output::arrow::{record_batch, schema, Provenance};
+use crate::output::dataset::{
+    manifest_path, part_path, part_range, sha256_file, shard_parts, survey, with_identity,
+    write_manifest, Identity, Manifest,
+};
+use crate::output::file::{Format, ResultFile, ROWS_PER_RECORD_BATCH};
+use crate::output::target::{write_atomic, Outputs, Target};
+use crate::study::plan::Plan;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Which engine runs the study.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// The rayon CPU engine.
+    Cpu,
+    /// A GPU engine (wgpu); fails when none is available.
+    Gpu,
+    /// A hardware GPU if there is one, otherwise the CPU engine.
+    Auto,
+}
+
+/// How a study runs: the engine, its precision and threads, the batch size and the format.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Which engine: the CPU's, a GPU's, or a hardware GPU's if there is one.
+    pub backend: Backend,
+    /// f32 (either engine) or f64 (the CPU engine).
+    pub precision: Precision,
+    /// Worker threads (None: all cores; at most four per core).
+    pub threads: Option<usize>,
+    /// Runs per engine batch (None: sized for the engine; at most 2^20). The bytes written do
+    /// not depend on it.
+    pub batch_runs: Option<u64>,
+    /// How the results are stored.
+    pub format: Format,
+    /// Least seconds between two [`Observer::progress`] reports (0: after every batch).
+    pub progress_every_s: f64,
+    /// The engines print no warning of their own on stderr (a failed GPU batch rerun on the CPU).
+    pub quiet: bool,
+}
+
+/// Where a run's results go.
+#[derive(Clone, Debug)]
+pub enum Sink {
+    /// One result file, written whole or not at all, with its run log beside it
+    /// ([`run_log_path`]); `/dev/null` is a dry run that keeps nothing.
+    File(PathBuf),
+    /// A dataset directory of parts, of which this process writes one shard.
+    Dataset(PathBuf, Split),
+}
+
+/// How a dataset directory is split and whether an earlier run is continued.
+#[derive(Clone, Copy, Debug)]
+pub struct Split {
+    /// Runs per part (the last part may hold fewer).
+    pub part_runs: u64,
+    /// This process's shard, from 0, of `shards`.
+    pub shard: u64,
+    pub shards: u64,
+    /// Keep the parts an earlier run finished whole and write the missing or damaged ones.
+    pub resume: bool,
+}
+
+/// The signal that stops a run: its name and number (`SIGINT`, 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Stop {
+    /// `SIGINT`, `SIGTERM`.
+    pub name: &'static str,
+    /// The signal's number: 2, 15.
+    pub signal: i32,
+}
+
+/// Where a run stands, handed to [`Observer::progress`].
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// Runs finished, or kept whole by a resume.
+    pub done: u64,
+    /// Runs this process runs: the study's, or its shard's.
+    pub total: u64,
+    /// Seconds since the runs began.
+    pub elapsed_s: f64,
+}
+
+/// What a run tells its caller while it goes, and asks it. Every method has a default that
+/// shows nothing and never stops; `()` is such an observer.
+pub trait Observer: Sync {
+    /// How the study runs: which engine and adapter.
+    fn note(&self, _text: &str) {}
+
+    /// Something the caller should know that does not stop the run: an option capped, a file
+    /// in a dataset directory left alone.
+    fn warning(&self, _text: &str) {}
+
+    /// Runs done so far: after every batch and every part a resume keeps, at most every
+    /// [`RunOptions::progress_every_s`].
+    fn progress(&self, _progress: &Progress) {}
+
+    /// The signal to stop on, once one has arrived: asked before every batch and during one.
+    /// The run stops at the batch's end, keeping every finished part ([`RunSummary::stopped`]).
+    fn stop(&self) -> Option<Stop> {
+        None
+    }
+
+    /// Runs `start`, which starts the GPU adapters; their drivers may write to the process's
+    /// stderr meanwhile (the CLI silences them under `--quiet`).
+    fn gpu_start<T>(&self, start: impl FnOnce() -> T) -> T
+    where
+        Self: Sized,
+    {
+        start()
+    }
+}
+
+/// Shows nothing and never stops.
+impl Observer for () {}
+
+/// What a run did: the runs written, the time it took, the engine, and whether it stopped early.
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    /// Counts of the runs written.
+    pub counts: Counts,
+    /// Runs this process had to run: the study's, or its shard's.
+    pub runs_to_do: u64,
+    /// Seconds from the start of the runs to the last file written.
+    pub wall_s: f64,
+    /// The adapter that ran the study (`cpu`, or the GPU's label).
+    pub adapter: String,
+    /// The engine as the run log names it: `f32, 2 threads` on the CPU, `f32` on a GPU.
+    pub engine: String,
+    /// The file or dataset directory written (symlinks resolved; `/dev/null` for a dry run).
+    pub output: PathBuf,
+    /// The signal the run stopped on; a single file is then not written, a dataset keeps its
+    /// finished parts and the part in flight is discarded.
+    pub stopped: Option<Stop>,
+}
+
+/// Runs `plan` into `sink`: checks where the results and the run log go (never over an input,
+/// a special file but /dev/null, or through a symlink), chooses the engine, runs the study in
+/// batches while a writer thread writes them, and writes the run log.
+pub fn run_study<O: Observer>(
+    plan: &Plan,
+    options: &RunOptions,
+    sink: &Sink,
+    observer: &O,
+) -> Result<RunSummary> {
+    let mut outputs = Outputs::of_plan(plan);
+    let (target, log, split) = match sink {
+        Sink::File(output) => {
+            let target = outputs.file(output, "argument `-o`")?;
+            let log = match &target {
+                Target::Null => None,
+                Target::File(p) => Some(outputs.file(&run_log_path(p), "the run log")?),
+            };
+            (target, log, None)
+        }
+        Sink::Dataset(output, d) => {
+            let dir = outputs.dir(output, "argument `-o`")?;
+            let log = dir.join(format!("_run-{:04}-of-{:04}.json", d.shard, d.shards));
+            (Target::File(dir), Some(Target::File(log)), Some(d))
+        }
+    };
+    let precision = options.precision;
+    let engine = choose_engine(options.backend, precision, observer)?;
+    let pool = thread_pool(options.threads, &|w| observer.warning(w))?;
+    let provenance = match &engine {
+        Engine::Cpu => Provenance {
+            backend: "cpu".into(),
+            adapter: "cpu".into(),
+            precision: precision.as_str().into(),
+        },
+        Engine::Gpu(g, _) => Provenance {
+            backend: "gpu".into(),
+            adapter: g.adapter.label(),
+            precision: "f32".into(),
+        },
+    };
+    let batch = match (options.batch_runs, &engine) {
+        (Some(runs), _) => Batch {
+            runs: capped_batch_runs(runs, observer),
+            run_steps: None,
+            min_runs: 1,
+        },
+        (None, Engine::Cpu) => Batch {
+            runs: 4096,
+            run_steps: Some(CPU_BATCH_RUN_STEPS),
+            min_runs: 16 * pool.current_num_threads() as u64,
+        },
+        (None, Engine::Gpu(g, _)) => Batch {
+            runs: g.max_batch_runs().min(1 << 18),
+            run_steps: None,
+            min_runs: 1,
+        },
+    };
+    let identity = Identity::of(
+        plan,
+        &provenance.precision,
+        &provenance.backend,
+        split.map(|d| d.part_runs),
+        options.format,
+    )?;
+    let start = Instant::now();
+    let todo = match split {
+        None => plan.runs(),
+        Some(d) => shard_parts(plan.runs(), d.part_runs, d.shard, d.shards)
+            .into_iter()
+            .map(|i| part_range(plan.runs(), d.part_runs, i).count() as u64)
+            .sum(),
+    };
+    let progress = Ticker::new(todo, options.progress_every_s, observer);
+    let out = Output {
+        plan,
+        target: &target,
+        identity: &identity,
+        provenance: &provenance,
+        batch,
+        engine: &engine,
+        quiet: options.quiet,
+        dataset: split,
+        progress: &progress,
+        observer,
+        format: options.format,
+    };
+    let mut counts = Counts::new();
+    let written = pool.install(|| match precision {
+        Precision::F32 => write_all::<f32>(&out, &mut counts),
+        Precision::F64 => write_all::<f64>(&out, &mut counts),
+    });
+    let wall_s = start.elapsed().as_secs_f64();
+    let engine_label = match &engine {
+        Engine::Cpu => format!(
+            "{}, {} threads",
+            precision.as_str(),
+            pool.current_num_threads()
+        ),
+        Engine::Gpu(..) => "f32".to_string(),
+    };
+    let stopped = match written {
+        Ok(()) => None,
+        Err(Error::Interrupted { name, signal }) => Some(Stop { name, signal }),
+        Err(e) => return Err(e),
+    };
+    let log = match (split, stopped) {
+        // An interrupted single file is discarded; there is nothing for a log to describe.
+        (None, Some(_)) => None,
+        // A resume that found every part whole keeps the log of the run that wrote them.
+        (Some(_), None) if counts.files == 0 => None,
+        _ => log,
+    };
+    let summary = RunSummary {
+        counts,
+        runs_to_do: todo,
+        wall_s,
+        adapter: provenance.adapter,
+        engine: engine_label,
+        output: target.path().to_path_buf(),
+        stopped,
+    };
+    if let Some(log) = log {
+        write_run_log(&log, plan, &summary)?;
+    }
+    Ok(summary)
+}
+
+/// The run's log next to its results (`OUT.run.json`; in a dataset, one per shard): wall time,
+/// throughput, engine and the count of each status. Kept out of the result file so that its
+/// bytes depend on the study alone; `hydrogas report` reads it.
+fn write_run_log(target: &Target, plan: &Plan, summary: &RunSummary) -> Result<()> {
+    let counts = &summary.counts;
+    let statuses: serde_json::Map<String, serde_json::Value> = counts
+        .statuses
+        .iter()
+        .map(|(s, n)| (s.as_str().to_string(), (*n).into()))
+        .collect();
+    let mut log = serde_json::json!({
+        "study": plan.study.info.name,
+        "runs": plan.runs(),
+        "runs_done": counts.runs,
+        "run_steps": counts.run_steps,
+        "wall_s": summary.wall_s,
+        "run_steps_per_s": counts.run_steps as f64 / summary.wall_s,
+        "adapter": summary.adapter,
+        "engine": summary.engine,
+        "statuses": statuses,
+    });
+    if let Some(stop) = summary.stopped {
+        log["interrupted_by"] = stop.name.into();
+    }
+    let text = serde_json::to_string_pretty(&log).map_err(|e| Error::Run(e.to_string()))?;
+    write_atomic(target, text.as_bytes(), "the run log")
+}
+
+/// Where the run log of result file `output` lives.
+pub fn run_log_path(output: &Path) -> PathBuf {
+    let mut name = output.file_name().unwrap_or_default().to_os_string();
+    name.push(".run.json");
+    output.with_file_name(name)
+}
+
+/// `cpu`: the CPU engine. `gpu`: any adapter, software included; none is an error. `auto`: a
+/// hardware adapter if there is one, else the CPU engine, saying which.
+fn choose_engine<O: Observer>(
+    backend: Backend,
+    precision: Precision,
+    observer: &O,
+) -> Result<Engine> {
+    match backend {
+        Backend::Cpu => Ok(Engine::Cpu),
+        Backend::Gpu => {
+            if precision == Precision::F64 {
+                return Err(Error::Input {
+                    file: "command line".into(),
+                    message: "argument `--precision`: the GPU engine computes in f32; expected `f32` with `--backend gpu` (f64 runs on `--backend cpu`)".into(),
+                });
+            }
+            let g = observer
+                .gpu_start(|| GpuEngine::new(true))
+                .map_err(|e| Error::Run(format!("--backend gpu: {e}")))?;
+            observer.note(&format!("backend gpu: {}", g.adapter.label()));
+            Ok(Engine::Gpu(Box::new(g), false))
+        }
+        Backend::Auto => {
+            if precision == Precision::F64 {
+                observer.note("backend auto: f64 runs on the CPU engine");
+                return Ok(Engine::Cpu);
+            }
+            match observer.gpu_start(|| GpuEngine::new(false)) {
+                Ok(g) => {
+                    observer.note(&format!("backend auto: {}", g.adapter.label()));
+                    Ok(Engine::Gpu(Box::new(g), true))
+                }
+                Err(e) => {
+                    observer.note(&format!("backend auto: {e}; running on the CPU engine"));
+                    Ok(Engine::Cpu)
+                }
+            }
+        }
+    }
+}
+
+/// A rayon pool with `threads` workers (all cores when None), at most 4 per core: more only
+/// add switching and memory, so a larger `--threads` is capped with a warning (to `warn`).
+pub fn thread_pool(threads: Option<usize>, warn: &dyn Fn(&str)) -> Result<rayon::ThreadPool> {
+    const MAX_THREADS_PER_CORE: usize = 4;
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(Error::Input {
+                file: "command line".into(),
+                message: "argument `--threads`: expected at least 1 thread, got 0".into(),
+            });
+        }
+        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+        let cap = MAX_THREADS_PER_CORE * cores;
+        if n > cap {
+            warn(&format!(
+                "argument `--threads {n}`: more than {MAX_THREADS_PER_CORE} threads per core ({cores} cores); using {cap}"
+            ));
+        }
+        b = b.num_threads(n.min(cap));
+    }
+    b.build()
+        .map_err(|e| Error::Run(format!("cannot start worker threads: {e}")))
+}
+
+/// Counts of the runs written (a part discarded on a stop signal counts for nothing).
+#[derive(Clone, Debug)]
+pub struct Counts {
+    /// Runs of each status.
+    pub statuses: [(Status, u64); 4],
+    /// Integration steps over every run.
+    pub run_steps: u64,
+    pub runs: u64,
+    /// Result files (parts) finished.
+    pub files: u64,
+}
+
+impl Counts {
+    fn new() -> Counts {
+        Counts {
+            statuses: [
+                (Status::Ok, 0),
+                (Status::Diverged, 0),
+                (Status::NoEquilibrium, 0),
+                (Status::Invalid, 0),
+            ],
+            run_steps: 0,
+            runs: 0,
+            files: 0,
+        }
+    }
+
+    fn add(&mut self, other: &Counts) {
+        self.runs += other.runs;
+        self.files += other.files;
+        self.run_steps += other.run_steps;
+        for ((_, n), (_, m)) in self.statuses.iter_mut().zip(&other.statuses) {
+            *n += m;
+        }
+    }
+}
+
+/// Runs done, handed to the observer at most every `every_s` seconds.
+struct Ticker<'a> {
+    total: u64,
+    /// Runs done and when the last report was made.
+    state: std::sync::Mutex<(u64, Instant)>,
+    start: Instant,
+    every_s: f64,
+    observer: &'a dyn Observer,
+}
+
+impl Ticker<'_> {
+    fn new(total: u64, every_s: f64, observer: &dyn Observer) -> Ticker<'_> {
+        let now = Instant::now();
+        Ticker {
+            total,
+            state: std::sync::Mutex::new((0, now)),
+            start: now,
+            every_s,
+            observer,
+        }
+    }
+
+    /// `runs` more runs are done.
+    fn tick(&self, runs: u64) {
+        let mut state = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        state.0 += runs;
+        let now = Instant::now();
+        if now.duration_since(state.1).as_secs_f64() < self.every_s {
+            return;
+        }
+        state.1 = now;
+        self.observer.progress(&Progress {
+            done: state.0,
+            total: self.total,
+            elapsed_s: now.duration_since(self.start).as_secs_f64(),
+        });
+    }
+}
+
+/// Most runs one engine batch holds, whatever `--batch-runs` asks: a batch's results stay in
+/// memory until written (2^20 runs are about 0.3 GiB), and the bytes do not depend on it.
+const MAX_BATCH_RUNS: u64 = 1 << 20;
+
+/// `--batch-runs`, capped at [`MAX_BATCH_RUNS`] with a warning.
+fn capped_batch_runs(runs: u64, observer: &dyn Observer) -> u64 {
+    if runs > MAX_BATCH_RUNS {
+        observer.warning(&format!(
+            "argument `--batch-runs {runs}`: more than {MAX_BATCH_RUNS} runs per batch would hold their results in memory at once; using {MAX_BATCH_RUNS}"
+        ));
+    }
+    runs.min(MAX_BATCH_RUNS)
+}
+
+/// Run-steps a default CPU batch stops at (about 4 s on two cores at 2.6e7 run-steps/s): long
+/// runs make small batches, so progress and a stop signal are seen every few seconds.
+const CPU_BATCH_RUN_STEPS: u64 = 100_000_000;
+
+/// How many runs one engine batch takes: up to `runs`, and, with a `run_steps` cap, no more
+/// once it holds that many run-steps and at least `min_runs` runs (enough for every CPU
+/// thread's lanes).
+#[derive(Clone, Copy)]
+struct Batch {
+    runs: u64,
+    run_steps: Option<u64>,
+    min_runs: u64,
+}
+
+impl Batch {
+    /// The end of the batch that starts at run `first`, at most `end`.
+    fn end(&self, plan: &Plan, first: u64, end: u64) -> u64 {
+        let last = (first + self.runs.max(1)).min(end);
+        let Some(cap) = self.run_steps else {
+            return last;
+        };
+        let (mut stop, mut steps) = (first, 0u64);
+        while stop < last && (steps < cap || stop - first < self.min_runs) {
+            steps += plan.run_steps(stop) as u64;
+            stop += 1;
+        }
+        stop
+    }
+}
+
+/// Where and how a study's runs are written.
+struct Output<'a> {
+    plan: &'a Plan,
+    /// The result file, or the dataset directory.
+    target: &'a Target,
+    /// What the rows depend on, recorded in every file's metadata and every manifest.
+    identity: &'a Identity,
+    provenance: &'a Provenance,
+    batch: Batch,
+    engine: &'a Engine,
+    quiet: bool,
+    dataset: Option<&'a Split>,
+    progress: &'a Ticker<'a>,
+    observer: &'a dyn Observer,
+    format: Format,
+}
+
+impl Output<'_> {
+    /// The error to stop with, once the observer has a stop signal.
+    fn check_stop(&self) -> Result<()> {
+        match self.observer.stop() {
+            None => Ok(()),
+            Some(Stop { name, signal }) => Err(Error::Interrupted { name, signal }),
+        }
+    }
+}
+
+/// The writing of an [`Output`] with the engine's prepared inputs.
+struct Job<'a, R: CpuPrecision> {
+    out: &'a Output<'a>,
+    prepared: Prepared<R>,
+    prepared_f32: Option<Prepared<f32>>,
+}
+
+impl<R: CpuPrecision> Job<'_, R> {
+    /// Runs `runs` and writes them to `output` (under a hidden `.NAME.partial` until finished), in record
+    /// batches of a fixed size counted from the range's start, whatever the compute batch, so
+    /// that the bytes depend on the study and the range alone. A writer thread turns each
+    /// engine batch into rows while the engine computes the next one. A stop signal ends it
+    /// before the next batch, and the unfinished file is removed.
+    fn write_range(
+        &self,
+        output: &Target,
+        runs: std::ops::Range<u64>,
+        total: &mut Counts,
+    ) -> Result<()> {
+        let plan = self.out.plan;
+        let schema = with_identity(&*schema(plan, self.out.provenance)?, self.out.identity)?;
+        let file = ResultFile::create_as(output, &schema, self.out.format)?;
+        let mut counts = Counts::new();
+        std::thread::scope(|scope| {
+            // One batch waits while the writer works on another: memory stays at two batches.
+            let (batches, received) = std::sync::mpsc::sync_channel::<Written>(1);
+            let writer = scope.spawn(move || write_rows(plan, &schema, file, runs.start, received));
+            let computed = self.compute(runs.clone(), &mut counts, &batches);
+            // The writer finishes the file only on `Written::End`; otherwise it is discarded.
+            if computed.is_ok() {
+                let _ = batches.send(Written::End);
+            }
+            drop(batches);
+            let wrote = writer
+                .join()
+                .unwrap_or_else(|_| Err(Error::Run("the result writer panicked".into())));
+            // A compute error (or a stop signal) explains a writer that stopped early.
+            computed.and(wrote)
+        })?;
+        counts.files = 1;
+        total.add(&counts);
+        Ok(())
+    }
+
+    /// Computes `runs` batch by batch, counting them and handing each to the writer.
+    fn compute(
+        &self,
+        runs: std::ops::Range<u64>,
+        counts: &mut Counts,
+        batches: &std::sync::mpsc::SyncSender<Written>,
+    ) -> Result<()> {
+        let plan = self.out.plan;
+        let mut first = runs.start;
+        while first < runs.end {
+            self.out.check_stop()?;
+            let last = self.out.batch.end(plan, first, runs.end);
+            let results = run_batch(
+                plan,
+                self.out.engine,
+                &self.prepared,
+                self.prepared_f32.as_ref(),
+                first..last,
+                self.out.quiet,
+                &|| self.out.observer.stop().is_some(),
+            );
+            // A stop signal wins over whatever the batch returned (a GPU batch abandoned for it).
+            self.out.check_stop()?;
+            let results = results?;
+            self.out.progress.tick(results.len() as u64);
+            counts.runs += results.len() as u64;
+            for r in &results {
+                counts.run_steps += r.steps as u64;
+                for (s, n) in counts.statuses.iter_mut() {
+                    if *s == r.status {
+                        *n += 1;
+                    }
+                }
+            }
+            if batches.send(Written::Batch(results)).is_err() {
+                // The writer has stopped on an error, which it returns.
+                return Ok(());
+            }
+            first = last;
+        }
+        Ok(())
+    }
+}
+
+/// What the engine hands the writer thread.
+enum Written {
+    /// The next runs' results, in run order.
+    Batch(Vec<RunResult>),
+    /// Every run is computed: finish the file.
+    End,
+}
+
+/// The writer thread: rows from `first_run` on, in record batches of
+/// [`ROWS_PER_RECORD_BATCH`], finished on [`Written::End`] and discarded if the channel closes
+/// without it.
+fn write_rows(
+    plan: &Plan,
+    schema: &std::sync::Arc<arrow::datatypes::Schema>,
+    mut file: ResultFile,
+    first_run: u64,
+    received: std::sync::mpsc::Receiver<Written>,
+) -> Result<()> {
+    let rows = ROWS_PER_RECORD_BATCH as usize;
+    let mut pending = Vec::new();
+    let mut written = first_run;
+    for message in received {
+        let end = match message {
+            Written::Batch(results) => {
+                pending.extend(results);
+                false
+            }
+            Written::End => true,
+        };
+        // Whole record batches, and at the end the rest; what is left waits for the next batch
+        // (one drain per message, not one per record batch: a GPU batch holds 16 of them).
+        let mut from = 0;
+        while pending.len() - from >= rows || (end && from < pending.len()) {
+            let to = (from + rows).min(pending.len());
+            file.write(&record_batch(plan, schema, written, &pending[from..to])?)?;
+            written += (to - from) as u64;
+            from = to;
+        }
+        pending.drain(..from);
+        if end {
+            return file.finish();
+        }
+    }
+    // The channel closed without `End`: the run stopped; dropping the file removes it.
+    Ok(())
+}
+
+/// Writes every run of `out`: the one result file, or this process's shard of the dataset.
+fn write_all<R: CpuPrecision>(out: &Output, counts: &mut Counts) -> Result<()> {
+    let job = Job::<R> {
+        out,
+        prepared: Prepared::<R>::new(out.plan),
+        prepared_f32: matches!(out.engine, Engine::Gpu(..)).then(|| Prepared::<f32>::new(out.plan)),
+    };
+    match out.dataset {
+        None => job.write_range(out.target, 0..out.plan.runs(), counts),
+        Some(d) => write_dataset(&job, out.target.path(), d, counts),
+    }
+}
+
+/// Holds shard `shard`'s lock file in `dir` until the process ends (the kernel releases it on
+/// any exit, SIGKILL included): a second process on the same shard is told it is in use.
+fn lock_shard(dir: &Path, d: &Split) -> Result<std::fs::File> {
+    let path = dir.join(format!("_shard-{:04}.lock", d.shard));
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        // On a read-only location an existing lock file still locks.
+        .or_else(|_| std::fs::File::open(&path))
+        .map_err(|e| Error::input(&path, format!("cannot create the shard's lock file: {e}")))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::Run(format!(
+            "{}: shard {}/{} is in use by another process (it holds {}); expected one process per shard: wait for it to end, or stop it",
+            dir.display(),
+            d.shard,
+            d.shards,
+            path.display()
+        ))),
+        Err(std::fs::TryLockError::Error(e)) => Err(Error::Run(format!(
+            "{}: cannot lock: {e}",
+            path.display()
+        ))),
+    }
+}
+
+/// Claims this shard of the dataset in `dir`: under the directory's lock (so two processes
+/// starting at once see each other), checks that the directory is new, empty or a dataset of
+/// the same identity and split, takes the shard's lock (nothing is created in a directory that
+/// is refused) and returns the shard's manifest — a fresh one, written now, or with `resume` the
+/// one there — with the lock, held until it is dropped.
+fn claim_shard(
+    dir: &Path,
+    d: &Split,
+    identity: &Identity,
+    observer: &dyn Observer,
+) -> Result<(PathBuf, Manifest, std::fs::File)> {
+    let dir_file = std::fs::File::open(dir)
+        .map_err(|e| Error::input(dir, format!("cannot open the dataset directory: {e}")))?;
+    dir_file
+        .lock()
+        .map_err(|e| Error::Run(format!("{}: cannot lock: {e}", dir.display())))?;
+    let s = survey(dir)?;
+    match s.identity(dir)? {
+        Some((theirs, shards)) => {
+            if theirs.format != identity.format
+                && *theirs
+                    == (Identity {
+                        format: theirs.format,
+                        ..identity.clone()
+                    })
+            {
+                return Err(Error::input(
+                    dir,
+                    format!(
+                        "holds {} parts of this study; expected {} (argument `--format`): resume with `--format {}`, or use another directory",
+                        theirs.format.extension(),
+                        identity.format.extension(),
+                        theirs.format.extension()
+                    ),
+                ));
+            }
+            let diff = identity.differences(theirs, "for this run", "in the dataset");
+            if !diff.is_empty() {
+                return Err(Error::input(
+                    dir,
+                    format!(
+                        "holds a dataset of another study or conditions ({}); expected the same study, parameters, profiles, precision, engine, part size and format: use another directory",
+                        diff.join("; ")
+                    ),
+                ));
+            }
+            if shards != d.shards {
+                return Err(Error::input(
+                    dir,
+                    format!(
+                        "holds a dataset split into {shards} shards; expected `--shard K/{shards}` (this run asks for {}/{}): one split per directory",
+                        d.shard, d.shards
+                    ),
+                ));
+            }
+            s.refuse_strays(dir)?;
+            for o in &s.others {
+                observer.warning(&format!(
+                    "{}: not a file of the dataset; left as it is",
+                    o.display()
+                ));
+            }
+        }
+        None => {
+            if let Some(f) = s
+                .parts
+                .values()
+                .chain(&s.stray_results)
+                .chain(&s.others)
+                .next()
+            {
+                return Err(Error::input(
+                    dir,
+                    format!(
+                        "is not empty and holds no hydrogas dataset (it has {}); expected a new or empty directory, or a dataset of this study",
+                        f.file_name().unwrap_or_default().to_string_lossy()
+                    ),
+                ));
+            }
+        }
+    }
+    let mpath = manifest_path(dir, d.shard, d.shards);
+    let old = s.manifests.into_iter().find(|(p, _)| *p == mpath);
+    if old.is_some() && !d.resume {
+        return Err(Error::input(
+            dir,
+            "already holds this shard of the study; add `--resume` to complete it, or use another directory",
+        ));
+    }
+    let lock = lock_shard(dir, d)?;
+    match old {
+        Some((_, old)) => Ok((mpath, old, lock)),
+        None => {
+            let fresh = Manifest {
+                identity: identity.clone(),
+                shard: d.shard,
+                shards: d.shards,
+                parts: Default::default(),
+                sha256: Default::default(),
+                complete: false,
+            };
+            write_manifest(&mpath, &fresh)?;
+            Ok((mpath, fresh, lock))
+        }
+    }
+}
+
+/// Writes this shard's parts into `dir`, recording each finished part and its SHA-256 in the
+/// shard's manifest; with `resume`, parts whose bytes still match the manifest are kept and the
+/// others (missing, damaged, replaced) are written again. The manifest is rewritten only when
+/// something changed.
+fn write_dataset<R: CpuPrecision>(
+    job: &Job<R>,
+    dir: &Path,
+    d: &Split,
+    counts: &mut Counts,
+) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| {
+        Error::input(
+            dir,
+            format!("cannot create the dataset directory (argument `-o`): {e}"),
+        )
+    })?;
+    let (mpath, mut manifest, _lock) = claim_shard(dir, d, job.out.identity, job.out.observer)?;
+    for i in manifest.shard_parts() {
+        let range = manifest.part_range(i);
+        if d.resume && manifest.part_is_intact(dir, i) {
+            job.out.progress.tick(range.end - range.start);
+            continue;
+        }
+        let recorded = manifest.parts.remove(&i).is_some() | manifest.sha256.remove(&i).is_some();
+        if recorded || manifest.complete {
+            manifest.complete = false;
+            write_manifest(&mpath, &manifest)?;
+        }
+        let path = part_path(dir, i, manifest.identity.format);
+        job.write_range(&Target::File(path.clone()), range.clone(), counts)?;
+        let hash = sha256_file(&path)
+            .map_err(|e| Error::Run(format!("{}: reading the part back: {e}", path.display())))?;
+        manifest.parts.insert(i, range.end - range.start);
+        manifest.sha256.insert(i, hash);
+        write_manifest(&mpath, &manifest)?;
+    }
+    if !manifest.complete {
+        manifest.complete = true;
+        write_manifest(&mpath, &manifest)?;
+    }
+    Ok(())
+}
