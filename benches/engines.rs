@@ -9,6 +9,7 @@ use hydrogas::bench::bench_plan;
 use hydrogas::engine::cpu::{run_range, CpuPrecision, Prepared};
 use hydrogas::engine::gpu::GpuEngine;
 use hydrogas::study::plan::Plan;
+use hydrogas::study::spec::ModelKind;
 
 const STEPS: u32 = 2000;
 
@@ -29,9 +30,18 @@ fn cpu<R: CpuPrecision>(c: &mut Criterion, plan: &Plan, label: &str) {
 
 fn engines(c: &mut Criterion) {
     let gpu = GpuEngine::new(true).ok();
-    for (runs, bands) in [(1_000, false), (10_000, false), (1_000, true)] {
-        let plan = bench_plan(runs, STEPS, bands).expect("bench plan");
-        let label = if bands { "+bands" } else { "" };
+    for (model, runs, bands) in [
+        (ModelKind::QuarterCar, 1_000, false),
+        (ModelKind::QuarterCar, 10_000, false),
+        (ModelKind::QuarterCar, 1_000, true),
+        (ModelKind::InPlane, 1_000, false),
+    ] {
+        let plan = bench_plan(model, runs, STEPS, bands).expect("bench plan");
+        let label = match (model, bands) {
+            (ModelKind::InPlane, _) => "-in-plane",
+            (_, true) => "+bands",
+            _ => "",
+        };
         cpu::<f32>(c, &plan, label);
         cpu::<f64>(c, &plan, label);
         if let Some(gpu) = &gpu {

@@ -6,8 +6,10 @@ use hydrogas::bench::bench_plan;
 use hydrogas::engine::cpu::CpuPrecision;
 use hydrogas::engine::cpu::{run_range, Prepared};
 use hydrogas::engine::gpu::{adapters, GpuEngine};
+use hydrogas::engine::lanes::{run_range_lanes_with, LaneWidth};
 use hydrogas::error::{Error, Result};
 use hydrogas::study::plan::Plan;
+use hydrogas::study::spec::ModelKind;
 use std::time::Instant;
 
 /// Run-steps up to which a measurement is repeated three times and the fastest kept (warm
@@ -33,20 +35,43 @@ fn timed(run_steps: u64, mut work: impl FnMut() -> Result<u64>) -> Result<(u64, 
     Ok(best)
 }
 
-fn cpu_steps<R: CpuPrecision>(plan: &Plan, prepared: &Prepared<R>) -> Result<u64> {
-    Ok(run_range(plan, prepared, 0..plan.runs())
-        .iter()
-        .map(|r| r.steps as u64)
-        .sum())
+fn steps_of(results: &[hydrogas::engine::RunResult]) -> u64 {
+    results.iter().map(|r| r.steps as u64).sum()
 }
 
-pub fn bench(
-    sizes: &[u64],
-    steps: u32,
-    threads: Option<usize>,
-    cpu_only: bool,
-    bands: bool,
-) -> Result<()> {
+fn cpu_steps<R: CpuPrecision>(plan: &Plan, prepared: &Prepared<R>) -> Result<u64> {
+    Ok(steps_of(&run_range(plan, prepared, 0..plan.runs())))
+}
+
+/// What to time, and how.
+pub struct BenchOptions {
+    pub models: Vec<ModelKind>,
+    pub sizes: Vec<u64>,
+    pub steps: u32,
+    pub threads: Option<usize>,
+    pub cpu_only: bool,
+    pub bands: bool,
+    /// The f32 lane width (default: the widest this processor runs).
+    pub lane_width: Option<LaneWidth>,
+}
+
+pub fn bench(o: &BenchOptions) -> Result<()> {
+    let (sizes, steps, threads, cpu_only, bands) = (&o.sizes, o.steps, o.threads, o.cpu_only, o.bands);
+    let width = o.lane_width.unwrap_or_else(LaneWidth::detect);
+    if !LaneWidth::available().contains(&width) {
+        return Err(Error::Input {
+            file: "--lane-width".into(),
+            message: format!(
+                "{} is not available here; this processor runs {}",
+                width.as_str(),
+                LaneWidth::available()
+                    .iter()
+                    .map(|w| w.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        });
+    }
     let pool = thread_pool(threads)?;
     let gpus: Vec<GpuEngine> = if cpu_only {
         Vec::new()
@@ -56,13 +81,39 @@ pub fn bench(
             .collect()
     };
     println!(
-        "workload: on-off sky-hook, ideal valve, paper course at 40 km/h, {steps} steps per run; cpu engine on {} threads; fastest of 3 below 5e7 run-steps{}",
+        "workload: on-off sky-hook, ideal valve, paper course at 40 km/h, {steps} steps per run; cpu engine on {} threads, f32 in {}; fastest of 3 below 5e7 run-steps{}",
         pool.current_num_threads(),
+        width.as_str(),
         if bands { "; each engine without and with the seat's 1/3-octave bands" } else { "" }
     );
+    for &model in &o.models {
+        bench_model(&pool, &gpus, model, sizes, steps, bands, width)?;
+    }
+    Ok(())
+}
+
+/// One model's table: every size on every engine, and the ratios.
+fn bench_model(
+    pool: &rayon::ThreadPool,
+    gpus: &[GpuEngine],
+    model: ModelKind,
+    sizes: &[u64],
+    steps: u32,
+    bands: bool,
+    width: LaneWidth,
+) -> Result<()> {
     println!(
         "{:<48} {:>8} {:>12} {:>9} {:>14}",
-        "engine", "runs", "run-steps", "seconds", "run-steps/s"
+        format!(
+            "{} engine",
+            serde_json::to_string(&model)
+                .unwrap_or_default()
+                .trim_matches('"')
+        ),
+        "runs",
+        "run-steps",
+        "seconds",
+        "run-steps/s"
     );
     let variants: &[bool] = if bands { &[false, true] } else { &[false] };
     for &runs in sizes {
@@ -70,20 +121,29 @@ pub fn bench(
         // (engine, bands) → run-steps/s, in the order measured.
         let mut rates: Vec<(String, bool, f64)> = Vec::new();
         for &with_bands in variants {
-            let plan = bench_plan(runs, steps, with_bands)?;
+            let plan = bench_plan(model, runs, steps, with_bands)?;
             let suffix = if with_bands { " +bands" } else { "" };
             let (p32, p64) = (Prepared::<f32>::new(&plan), Prepared::<f64>::new(&plan));
             let mut measured = vec![
                 (
                     "cpu f32".to_string(),
-                    pool.install(|| timed(planned, || cpu_steps(&plan, &p32)))?,
+                    pool.install(|| {
+                        timed(planned, || {
+                            Ok(steps_of(&run_range_lanes_with(
+                                &plan,
+                                &p32,
+                                0..plan.runs(),
+                                width,
+                            )))
+                        })
+                    })?,
                 ),
                 (
                     "cpu f64".to_string(),
                     pool.install(|| timed(planned, || cpu_steps(&plan, &p64)))?,
                 ),
             ];
-            for g in &gpus {
+            for g in gpus {
                 let m = timed(planned, || {
                     let results = g
                         .run_range(&plan, &p32, 0..plan.runs())

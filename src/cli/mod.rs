@@ -32,6 +32,44 @@ pub struct Cli {
     command: Command,
 }
 
+/// A vehicle model `bench` times.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum BenchModel {
+    QuarterCar,
+    InPlane,
+}
+
+impl BenchModel {
+    fn kind(self) -> hydrogas::study::spec::ModelKind {
+        match self {
+            BenchModel::QuarterCar => hydrogas::study::spec::ModelKind::QuarterCar,
+            BenchModel::InPlane => hydrogas::study::spec::ModelKind::InPlane,
+        }
+    }
+}
+
+impl std::fmt::Display for BenchModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        use clap::ValueEnum;
+        f.write_str(
+            self.to_possible_value()
+                .expect("no skipped values")
+                .get_name(),
+        )
+    }
+}
+
+/// The CPU engine's f32 lane groups `bench` times.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum BenchLanes {
+    /// Eight lanes in portable code.
+    Portable,
+    /// Eight lanes, AVX2.
+    Avx2,
+    /// Sixteen lanes, AVX-512.
+    Avx512,
+}
+
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Run a study and write one row per run to an Arrow IPC or Parquet file or dataset.
@@ -103,6 +141,12 @@ enum Command {
         /// Time each engine without and with the seat's 1/3-octave bands, and their cost.
         #[arg(long)]
         bands: bool,
+        /// Vehicle models to time, comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = [BenchModel::QuarterCar, BenchModel::InPlane])]
+        models: Vec<BenchModel>,
+        /// The CPU engine's f32 lane groups (default: the widest this processor runs).
+        #[arg(long)]
+        lane_width: Option<BenchLanes>,
     },
     /// Pareto fronts: non-dominated sorting of the rows (or of designs aggregated over terrain
     /// realisations with --robust) into ranked fronts, crowding distance, hypervolume against a
@@ -382,7 +426,21 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             threads,
             cpu_only,
             bands,
-        } => bench::bench(&sizes, steps, threads, cpu_only, bands),
+            models,
+            lane_width,
+        } => bench::bench(&bench::BenchOptions {
+            models: models.iter().map(|m| m.kind()).collect(),
+            sizes,
+            steps,
+            threads,
+            cpu_only,
+            bands,
+            lane_width: lane_width.map(|w| match w {
+                BenchLanes::Portable => hydrogas::engine::lanes::LaneWidth::Portable,
+                BenchLanes::Avx2 => hydrogas::engine::lanes::LaneWidth::Avx2,
+                BenchLanes::Avx512 => hydrogas::engine::lanes::LaneWidth::Avx512,
+            }),
+        }),
         Command::Pareto {
             datasets,
             minimize,

@@ -121,7 +121,7 @@ fn run_group<M: VehicleModel, const N: usize>(
     Some(results)
 }
 
-/// [`run_group`] of eight lanes compiled for AVX2 (one register of f32).
+/// [`run_group`] compiled for AVX2 (eight f32 lanes in one register).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn run_group_avx2<M: VehicleModel>(
@@ -132,7 +132,7 @@ fn run_group_avx2<M: VehicleModel>(
     run_group::<M, LANES>(plan, jobs, stop)
 }
 
-/// [`run_group`] of sixteen lanes compiled for AVX-512 (one register of f32).
+/// [`run_group`] compiled for AVX-512 (sixteen f32 lanes in one register).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn run_group_avx512<M: VehicleModel>(
@@ -194,6 +194,8 @@ impl LaneWidth {
         }
     }
 
+    /// Runs a group in lanes as wide as it needs: sixteen (AVX-512) for more than eight jobs,
+    /// else eight, so that a group of few runs does not pay for idle lanes.
     fn run<M: VehicleModel>(
         self,
         plan: &Plan,
@@ -204,11 +206,12 @@ impl LaneWidth {
             return None;
         }
         match self {
-            // SAFETY: `available` offers a width only where the processor has its features.
+            // SAFETY: `available` offers a width only where the processor has its features
+            // (AVX-512F implies AVX2).
             #[cfg(target_arch = "x86_64")]
-            LaneWidth::Avx512 => unsafe { run_group_avx512(plan, jobs, stop) },
+            LaneWidth::Avx512 if jobs.len() > LANES => unsafe { run_group_avx512(plan, jobs, stop) },
             #[cfg(target_arch = "x86_64")]
-            LaneWidth::Avx2 => unsafe { run_group_avx2(plan, jobs, stop) },
+            LaneWidth::Avx512 | LaneWidth::Avx2 => unsafe { run_group_avx2(plan, jobs, stop) },
             _ => run_group::<M, LANES>(plan, jobs, stop),
         }
     }
