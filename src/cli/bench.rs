@@ -89,6 +89,10 @@ pub fn bench(o: &BenchOptions) -> Result<()> {
     for &model in &o.models {
         bench_model(&pool, &gpus, model, sizes, steps, bands, width)?;
     }
+    // Each GPU's start-up: device, the pipelines compiled for the tables above, first dispatch.
+    for g in &gpus {
+        println!("{} on {}", g.startup().summary(), g.adapter.name);
+    }
     Ok(())
 }
 

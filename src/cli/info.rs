@@ -1,7 +1,7 @@
 //! `hydrogas info`: the GPU adapters wgpu sees and the CPU engine's resources.
 
 use super::thread_pool;
-use hydrogas::engine::gpu::adapters;
+use hydrogas::engine::gpu::{adapters, pipeline_cache_dir, PIPELINE_CACHE_DIR_ENV};
 use hydrogas::error::Result;
 
 pub fn info(threads: Option<usize>) -> Result<()> {
@@ -22,6 +22,15 @@ pub fn info(threads: Option<usize>) -> Result<()> {
             a.max_compute_workgroups_per_dimension,
             a.max_compute_invocations_per_workgroup
         );
+    }
+    match pipeline_cache_dir() {
+        Some(dir) => println!(
+            "gpu pipeline cache: {} ({PIPELINE_CACHE_DIR_ENV} moves it; empty or off: none)",
+            dir.display()
+        ),
+        None => println!(
+            "gpu pipeline cache: off ({PIPELINE_CACHE_DIR_ENV} empty or off, or no cache directory)"
+        ),
     }
     let pool = thread_pool(threads)?;
     let width = hydrogas::engine::lanes::LaneWidth::detect();

@@ -11,8 +11,11 @@ use crate::model::quarter_car::QuarterCar;
 use crate::model::VehicleModel;
 use crate::study::plan::Plan;
 use crate::study::spec::ModelKind;
+use std::collections::HashMap;
 use std::ops::Range;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
 use wgpu::util::DeviceExt;
 
 /// Invocations per workgroup (`@workgroup_size` of `quarter_car_main.wgsl`).
@@ -161,16 +164,356 @@ impl TerrainBank {
     }
 }
 
+/// Where the GPU engine's start-up went (seconds) and what the pipeline cache did; the
+/// pipelines are compiled when a run first needs them, so their fields grow until then.
+#[derive(Clone, Debug, Default)]
+pub struct Startup {
+    /// Instance creation and adapter enumeration.
+    pub adapter_s: f64,
+    /// Device and queue request, error handlers, bind-group and pipeline layouts.
+    pub device_s: f64,
+    /// Shader composition and wgpu's WGSL parse and validation (naga), summed over pipelines.
+    pub shader_s: f64,
+    /// Pipeline compiles (naga's SPIR-V and the driver), summed over `compiles`.
+    pub pipelines_s: f64,
+    /// (label, seconds) of each pipeline compiled so far, in order.
+    pub compiles: Vec<(String, f64)>,
+    /// Reading, checking and writing the pipeline cache files.
+    pub cache_io_s: f64,
+    /// The first dispatch, submit to completion (a driver may compile then); None before it.
+    pub first_dispatch_s: Option<f64>,
+    /// Whether the pipeline cache is used, and where.
+    pub cache: CacheUse,
+    /// Pipelines compiled with cache data that passed its checks; and without any.
+    pub cache_hits: u32,
+    pub cache_misses: u32,
+    /// Bytes of wgpu cache data after those compiles (a driver that keeps no pipelines, as
+    /// lavapipe in Mesa 22, leaves only headers: 96 B a pipeline).
+    pub cache_bytes: u64,
+    /// Cache files ignored or not written, and why (printed on stderr unless quiet).
+    pub warnings: Vec<String>,
+}
+
+/// Whether the GPU engine keeps a pipeline cache on disk.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum CacheUse {
+    /// Switched off ([`PIPELINE_CACHE_DIR_ENV`] empty or `off`), or no cache directory known.
+    #[default]
+    Off,
+    /// The adapter has no `PIPELINE_CACHE` feature.
+    Unsupported,
+    /// Files in this directory.
+    Dir(PathBuf),
+}
+
+impl Startup {
+    /// Seconds up to the first dispatch: adapter, device, shaders, pipelines and cache files.
+    pub fn before_dispatch_s(&self) -> f64 {
+        self.adapter_s + self.device_s + self.shader_s + self.pipelines_s + self.cache_io_s
+    }
+
+    /// `hit 96 B`, `miss 96 B`, `2 hit 1 miss 288 B` (with the data's size), `off`,
+    /// `unsupported` or `unused` (nothing compiled yet).
+    pub fn cache_state(&self) -> String {
+        match (&self.cache, self.cache_hits, self.cache_misses) {
+            (CacheUse::Off, ..) => "off".into(),
+            (CacheUse::Unsupported, ..) => "unsupported".into(),
+            (CacheUse::Dir(_), 0, 0) => "unused".into(),
+            (CacheUse::Dir(_), _, 0) => format!("hit {} B", self.cache_bytes),
+            (CacheUse::Dir(_), 0, _) => format!("miss {} B", self.cache_bytes),
+            (CacheUse::Dir(_), h, m) => format!("{h} hit {m} miss {} B", self.cache_bytes),
+        }
+    }
+
+    /// One line for a summary, e.g. `gpu start-up 0.18 s (adapter 0.03 s, device 0.01 s,
+    /// shaders 0.01 s, 1 pipeline 0.14 s, cache hit 96 B; first dispatch 0.06 s)`.
+    pub fn summary(&self) -> String {
+        let n = self.compiles.len();
+        let first = match self.first_dispatch_s {
+            Some(s) => format!("; first dispatch {s:.2} s"),
+            None => String::new(),
+        };
+        format!(
+            "gpu start-up {:.2} s (adapter {:.2} s, device {:.2} s, shaders {:.2} s, {n} pipeline{} {:.2} s, cache {}{first})",
+            self.before_dispatch_s(),
+            self.adapter_s,
+            self.device_s,
+            self.shader_s,
+            if n == 1 { "" } else { "s" },
+            self.pipelines_s + self.cache_io_s,
+            self.cache_state()
+        )
+    }
+}
+
+/// The environment variable naming the pipeline cache's directory; empty or `off` disables it.
+pub const PIPELINE_CACHE_DIR_ENV: &str = "HYDROGAS_PIPELINE_CACHE_DIR";
+
+/// The pipeline cache's directory: [`PIPELINE_CACHE_DIR_ENV`], else `$XDG_CACHE_HOME/hydrogas`,
+/// else `$HOME/.cache/hydrogas`; None when switched off or when neither is set.
+pub fn pipeline_cache_dir() -> Option<PathBuf> {
+    if let Some(v) = std::env::var_os(PIPELINE_CACHE_DIR_ENV) {
+        return (!v.is_empty() && v != "off").then(|| PathBuf::from(v));
+    }
+    if !cfg!(unix) {
+        return None;
+    }
+    let absolute = |v: std::ffi::OsString| Some(PathBuf::from(v)).filter(|p| p.is_absolute());
+    std::env::var_os("XDG_CACHE_HOME")
+        .and_then(absolute)
+        .or_else(|| {
+            std::env::var_os("HOME")
+                .and_then(absolute)
+                .map(|h| h.join(".cache"))
+        })
+        .map(|d| d.join("hydrogas"))
+}
+
+/// One pipeline's cache file: `<label>-<adapter>.wgpu-cache`, holding a header of its own (key,
+/// length, SHA-256 of the data) before wgpu's data, so that a foreign or damaged file is ignored.
+mod disk_cache {
+    use sha2::{Digest, Sha256};
+    use std::io::{Read, Write};
+    use std::path::{Path, PathBuf};
+
+    const MAGIC: &[u8; 8] = b"HGPLCv1\n";
+    const HEADER_BYTES: usize = 8 + 32 + 8 + 32;
+    /// Larger files are not read (wgpu's data for a few pipelines is far smaller).
+    const MAX_FILE_BYTES: u64 = 256 << 20;
+
+    pub struct CacheFile {
+        pub path: PathBuf,
+        key: [u8; 32],
+    }
+
+    fn field(h: &mut Sha256, bytes: &[u8]) {
+        h.update((bytes.len() as u64).to_le_bytes());
+        h.update(bytes);
+    }
+
+    impl CacheFile {
+        /// The file of pipeline `label` of `source` with `constants`, for this adapter and driver.
+        pub fn new(
+            dir: &Path,
+            info: &wgpu::AdapterInfo,
+            label: &str,
+            source: &str,
+            constants: &[(&str, f64)],
+        ) -> CacheFile {
+            let mut h = Sha256::new();
+            field(&mut h, MAGIC);
+            field(&mut h, format!("{:?}", info.backend).as_bytes());
+            field(&mut h, &info.vendor.to_le_bytes());
+            field(&mut h, &info.device.to_le_bytes());
+            field(&mut h, info.name.as_bytes());
+            field(&mut h, info.driver.as_bytes());
+            field(&mut h, info.driver_info.as_bytes());
+            let adapter = h.clone().finalize();
+            field(&mut h, label.as_bytes());
+            field(&mut h, source.as_bytes());
+            for (name, value) in constants {
+                field(&mut h, name.as_bytes());
+                field(&mut h, &value.to_bits().to_le_bytes());
+            }
+            let tag: String = adapter[..8].iter().map(|b| format!("{b:02x}")).collect();
+            CacheFile {
+                path: dir.join(format!("{label}-{tag}.wgpu-cache")),
+                key: h.finalize().into(),
+            }
+        }
+
+        /// The cached data: None when there is no file or it holds another key (an older
+        /// shader or driver); an error (to warn about) when it is damaged or not our own file.
+        pub fn read(&self) -> Result<Option<Vec<u8>>, String> {
+            let bytes = match read_own(&self.path) {
+                Ok(Some(b)) => b,
+                Ok(None) => return Ok(None),
+                Err(e) => return Err(format!("{}: {e}; not used", self.path.display())),
+            };
+            let bad = |why: &str| Err(format!("{}: {why}; ignored", self.path.display()));
+            if bytes.len() < HEADER_BYTES || &bytes[..8] != MAGIC {
+                return bad("not a hydrogas pipeline cache");
+            }
+            if bytes[8..40] != self.key {
+                return Ok(None);
+            }
+            let len = u64::from_le_bytes(bytes[40..48].try_into().expect("8 bytes"));
+            let data = &bytes[HEADER_BYTES..];
+            if data.len() as u64 != len || Sha256::digest(data)[..] != bytes[48..80] {
+                return bad("damaged (length or checksum)");
+            }
+            Ok(Some(data.to_vec()))
+        }
+
+        /// Writes `data` through a temporary file in the same directory and a rename; a path
+        /// taken by anything but a regular file of this user is left alone.
+        pub fn write(&self, data: &[u8]) -> Result<(), String> {
+            let fail = |e: std::io::Error| format!("{}: {e}; not written", self.path.display());
+            let dir = self.path.parent().unwrap_or(Path::new("."));
+            create_private_dir(dir).map_err(fail)?;
+            match std::fs::symlink_metadata(&self.path) {
+                Ok(m) if !own_regular_file(&m) => {
+                    return Err(format!(
+                        "{}: not a regular file of this user; left alone",
+                        self.path.display()
+                    ))
+                }
+                Ok(_) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => return Err(fail(e)),
+            }
+            let mut header = Vec::with_capacity(HEADER_BYTES);
+            header.extend_from_slice(MAGIC);
+            header.extend_from_slice(&self.key);
+            header.extend_from_slice(&(data.len() as u64).to_le_bytes());
+            header.extend_from_slice(&Sha256::digest(data));
+            let temp = dir.join(format!(
+                ".{}.{}.{}.tmp",
+                self.path.file_name().unwrap_or_default().to_string_lossy(),
+                std::process::id(),
+                unique()
+            ));
+            let written = create_new_private(&temp).and_then(|mut f| {
+                f.write_all(&header)?;
+                f.write_all(data)?;
+                f.sync_all()?;
+                std::fs::rename(&temp, &self.path)
+            });
+            if written.is_err() {
+                let _ = std::fs::remove_file(&temp);
+            }
+            written.map_err(fail)
+        }
+    }
+
+    /// A number not given before in this process (for temporary names).
+    fn unique() -> u64 {
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.subsec_nanos() as u64);
+        (NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed) << 32) | nanos
+    }
+
+    /// The file's bytes if it exists; an error when it is a symbolic link or not a regular file
+    /// of this user (it is opened without following links or blocking on a FIFO).
+    fn read_own(path: &Path) -> std::io::Result<Option<Vec<u8>>> {
+        let file = match open_no_follow(path) {
+            Ok(f) => f,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(e),
+        };
+        let meta = file.metadata()?;
+        if !own_regular_file(&meta) {
+            return Err(std::io::Error::other("not a regular file of this user"));
+        }
+        if meta.len() > MAX_FILE_BYTES {
+            return Err(std::io::Error::other("larger than a pipeline cache"));
+        }
+        let mut bytes = Vec::with_capacity(meta.len() as usize);
+        file.take(MAX_FILE_BYTES).read_to_end(&mut bytes)?;
+        Ok(Some(bytes))
+    }
+
+    #[cfg(unix)]
+    fn open_no_follow(path: &Path) -> std::io::Result<std::fs::File> {
+        use std::os::unix::fs::OpenOptionsExt;
+        std::fs::OpenOptions::new()
+            .read(true)
+            .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+            .open(path)
+            .map_err(|e| match e.raw_os_error() {
+                Some(libc::ELOOP) => std::io::Error::other("a symbolic link"),
+                _ => e,
+            })
+    }
+
+    #[cfg(unix)]
+    fn own_regular_file(meta: &std::fs::Metadata) -> bool {
+        use std::os::unix::fs::MetadataExt;
+        // SAFETY: geteuid has no preconditions and cannot fail.
+        meta.file_type().is_file() && meta.uid() == unsafe { libc::geteuid() }
+    }
+
+    #[cfg(unix)]
+    fn create_private_dir(dir: &Path) -> std::io::Result<()> {
+        use std::os::unix::fs::DirBuilderExt;
+        std::fs::DirBuilder::new()
+            .recursive(true)
+            .mode(0o700)
+            .create(dir)
+    }
+
+    #[cfg(unix)]
+    fn create_new_private(path: &Path) -> std::io::Result<std::fs::File> {
+        use std::os::unix::fs::OpenOptionsExt;
+        std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .mode(0o600)
+            .custom_flags(libc::O_NOFOLLOW)
+            .open(path)
+    }
+
+    #[cfg(not(unix))]
+    fn open_no_follow(path: &Path) -> std::io::Result<std::fs::File> {
+        std::fs::File::open(path)
+    }
+
+    #[cfg(not(unix))]
+    fn own_regular_file(meta: &std::fs::Metadata) -> bool {
+        meta.file_type().is_file()
+    }
+
+    #[cfg(not(unix))]
+    fn create_private_dir(dir: &Path) -> std::io::Result<()> {
+        std::fs::create_dir_all(dir)
+    }
+
+    #[cfg(not(unix))]
+    fn create_new_private(path: &Path) -> std::io::Result<std::fs::File> {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(path)
+    }
+}
+
+/// Whether stderr is /dev/null (the CLI's `--quiet` sends it there while an engine opens).
+#[cfg(unix)]
+fn stderr_is_null() -> bool {
+    use std::os::unix::fs::MetadataExt;
+    let Ok(null) = std::fs::metadata("/dev/null") else {
+        return false;
+    };
+    // SAFETY: fstat writes into the zeroed struct it is given and reads nothing else.
+    let mut st: libc::stat = unsafe { std::mem::zeroed() };
+    let ok = unsafe { libc::fstat(2, &mut st) } == 0;
+    ok && st.st_dev as u64 == null.dev() && st.st_ino as u64 == null.ino()
+}
+
+#[cfg(not(unix))]
+fn stderr_is_null() -> bool {
+    false
+}
+
+/// A pipeline, or why it could not be compiled.
+type Compiled = Result<wgpu::ComputePipeline, GpuError>;
+
 /// An adapter, its device and the compiled pipelines (quarter-car and in-plane).
 pub struct GpuEngine {
     pub adapter: AdapterSummary,
+    info: wgpu::AdapterInfo,
     device: wgpu::Device,
     queue: wgpu::Queue,
-    quarter_car: wgpu::ComputePipeline,
-    in_plane: wgpu::ComputePipeline,
-    /// The pipelines with `SEAT_BANDS`, compiled when a study first asks for bands.
-    quarter_car_bands: OnceLock<wgpu::ComputePipeline>,
-    in_plane_bands: OnceLock<wgpu::ComputePipeline>,
+    /// The pipelines by (shader label, `SEAT_BANDS`), each compiled when a run first needs it
+    /// (a failed compile is kept too, so that it is not retried batch after batch).
+    pipelines: Mutex<HashMap<(&'static str, bool), Compiled>>,
+    /// The pipeline cache's directory (None: no cache).
+    cache_dir: Option<PathBuf>,
+    /// No cache warnings on stderr.
+    quiet: bool,
+    startup: Mutex<Startup>,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     limits: wgpu::Limits,
@@ -198,35 +541,10 @@ fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-/// A compute pipeline of `source` with the override `SEAT_BANDS` set to `bands`.
-fn compile(
-    device: &wgpu::Device,
-    layout: &wgpu::PipelineLayout,
-    label: &str,
-    source: &str,
-    bands: bool,
-) -> wgpu::ComputePipeline {
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    });
-    let constants = [("SEAT_BANDS", if bands { 1.0 } else { 0.0 })];
-    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(label),
-        layout: Some(layout),
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: wgpu::PipelineCompilationOptions {
-            constants: &constants,
-            ..Default::default()
-        },
-        cache: None,
-    })
-}
-
 impl GpuEngine {
     /// Opens the first hardware adapter, or with `allow_software` also a CPU one (lavapipe).
     pub fn new(allow_software: bool) -> Result<GpuEngine, GpuError> {
+        let started = Instant::now();
         let adapter = sorted_adapters()
             .into_iter()
             .find(|a| allow_software || a.get_info().device_type != wgpu::DeviceType::Cpu)
@@ -237,24 +555,35 @@ impl GpuEngine {
                     " (hardware only; `--backend gpu` also takes a software adapter)".into()
                 })
             })?;
-        GpuEngine::open(adapter)
+        GpuEngine::open(adapter, started)
     }
 
     /// Opens the adapter at `index` of [`adapters`].
     pub fn with_adapter(index: usize) -> Result<GpuEngine, GpuError> {
+        let started = Instant::now();
         let adapter = sorted_adapters()
             .into_iter()
             .nth(index)
             .ok_or_else(|| GpuError::NoAdapter(format!(" at index {index}")))?;
-        GpuEngine::open(adapter)
+        GpuEngine::open(adapter, started)
     }
 
-    fn open(adapter: wgpu::Adapter) -> Result<GpuEngine, GpuError> {
+    /// Opens the device; `started` is when the adapter search began. No pipeline is compiled
+    /// here: each is compiled when a run first needs it ([`pipeline`](Self::pipeline)).
+    fn open(adapter: wgpu::Adapter, started: Instant) -> Result<GpuEngine, GpuError> {
+        let adapter_s = started.elapsed().as_secs_f64();
+        let device_started = Instant::now();
         let summary = AdapterSummary::of(&adapter);
         let limits = adapter.limits();
+        let cache_feature = adapter.features() & wgpu::Features::PIPELINE_CACHE;
+        let cache = match pipeline_cache_dir() {
+            None => CacheUse::Off,
+            Some(_) if cache_feature.is_empty() => CacheUse::Unsupported,
+            Some(dir) => CacheUse::Dir(dir),
+        };
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("hydrogas"),
-            required_features: wgpu::Features::empty(),
+            required_features: cache_feature,
             required_limits: limits.clone(),
             ..Default::default()
         }))
@@ -301,28 +630,25 @@ impl GpuEngine {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let quarter_car = compile(
-            &device,
-            &pipeline_layout,
-            "quarter_car",
-            &super::shaders::quarter_car_shader(),
-            false,
-        );
-        let in_plane = compile(
-            &device,
-            &pipeline_layout,
-            "in_plane",
-            &super::shaders::in_plane_shader(),
-            false,
-        );
+        let cache_dir = match &cache {
+            CacheUse::Dir(dir) => Some(dir.clone()),
+            _ => None,
+        };
+        let startup = Startup {
+            adapter_s,
+            device_s: device_started.elapsed().as_secs_f64(),
+            cache,
+            ..Startup::default()
+        };
         let engine = GpuEngine {
             adapter: summary,
+            info: adapter.get_info(),
             device,
             queue,
-            quarter_car,
-            in_plane,
-            quarter_car_bands: OnceLock::new(),
-            in_plane_bands: OnceLock::new(),
+            pipelines: Mutex::new(HashMap::new()),
+            cache_dir,
+            quiet: stderr_is_null(),
+            startup: Mutex::new(startup),
             layout,
             pipeline_layout,
             limits,
@@ -331,6 +657,17 @@ impl GpuEngine {
         };
         engine.check()?;
         Ok(engine)
+    }
+
+    /// Where start-up went so far (pipelines compiled lazily are added as they are compiled).
+    pub fn startup(&self) -> Startup {
+        self.startup.lock().expect("start-up slot").clone()
+    }
+
+    /// Keeps cache warnings off stderr (they stay in [`Startup::warnings`]); on by default when
+    /// stderr was /dev/null while the engine opened, as under the CLI's `--quiet`.
+    pub fn set_quiet(&mut self, quiet: bool) {
+        self.quiet = quiet;
     }
 
     fn check(&self) -> Result<(), GpuError> {
@@ -343,7 +680,9 @@ impl GpuEngine {
     /// Largest batch of quarter-car runs the adapter's limits allow: the state buffer within
     /// one storage binding, and the dispatch within the workgroup grid (two dimensions).
     pub fn max_batch_runs(&self) -> u64 {
-        self.max_batch_runs_for(std::mem::size_of::<<QuarterCar as VehicleModel>::State<f32>>() as u64)
+        self.max_batch_runs_for(
+            std::mem::size_of::<<QuarterCar as VehicleModel>::State<f32>>() as u64,
+        )
     }
 
     fn max_batch_runs_for(&self, state_bytes: u64) -> u64 {
@@ -383,46 +722,136 @@ impl GpuEngine {
         let bands = prepared.has_bands();
         match plan.model() {
             ModelKind::QuarterCar => {
-                let pipeline = self.pipeline(
-                    bands,
-                    &self.quarter_car,
-                    &self.quarter_car_bands,
-                    "quarter_car_bands",
-                    super::shaders::quarter_car_shader,
-                )?;
+                let pipeline =
+                    self.pipeline("quarter_car", bands, super::shaders::quarter_car_shader)?;
                 self.run_model::<QuarterCar>(&pipeline, plan, prepared, runs, stop)
             }
             ModelKind::InPlane => {
-                let pipeline = self.pipeline(
-                    bands,
-                    &self.in_plane,
-                    &self.in_plane_bands,
-                    "in_plane_bands",
-                    super::shaders::in_plane_shader,
-                )?;
+                let pipeline = self.pipeline("in_plane", bands, super::shaders::in_plane_shader)?;
                 self.run_model::<InPlane>(&pipeline, plan, prepared, runs, stop)
             }
         }
     }
 
-    /// `plain`, or with `bands` the pipeline of `source` with `SEAT_BANDS` set, compiled into
-    /// `slot` the first time it is asked for.
+    /// The pipeline of shader `label` (from `source`) with `SEAT_BANDS` set to `bands`,
+    /// compiled the first time a run asks for it.
     fn pipeline(
         &self,
+        label: &'static str,
         bands: bool,
-        plain: &wgpu::ComputePipeline,
-        slot: &OnceLock<wgpu::ComputePipeline>,
-        label: &str,
         source: fn() -> String,
     ) -> Result<wgpu::ComputePipeline, GpuError> {
-        if !bands {
-            return Ok(plain.clone());
+        let mut pipelines = self.pipelines.lock().expect("pipeline slot");
+        pipelines
+            .entry((label, bands))
+            .or_insert_with(|| {
+                let p = self.compile(label, bands, source);
+                self.check().map(|()| p)
+            })
+            .clone()
+    }
+
+    /// Compiles a pipeline, through its cache file when there is a cache, and counts the time.
+    fn compile(
+        &self,
+        label: &'static str,
+        bands: bool,
+        source: fn() -> String,
+    ) -> wgpu::ComputePipeline {
+        let name = if bands {
+            format!("{label}_bands")
+        } else {
+            label.to_string()
+        };
+        let shader_started = Instant::now();
+        let source = source();
+        let module = self
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(&name),
+                source: wgpu::ShaderSource::Wgsl(source.as_str().into()),
+            });
+        let shader_s = shader_started.elapsed().as_secs_f64();
+        let constants = [("SEAT_BANDS", if bands { 1.0 } else { 0.0 })];
+        let mut warnings = Vec::new();
+        let io_started = Instant::now();
+        let file = self
+            .cache_dir
+            .as_deref()
+            .map(|dir| disk_cache::CacheFile::new(dir, &self.info, &name, &source, &constants));
+        let loaded = file.as_ref().and_then(|f| match f.read() {
+            Ok(data) => data,
+            Err(w) => {
+                warnings.push(w);
+                None
+            }
+        });
+        let cache = file
+            .as_ref()
+            .and_then(|_| self.pipeline_cache(&name, loaded.as_deref()));
+        let mut cache_io_s = io_started.elapsed().as_secs_f64();
+        let compile_started = Instant::now();
+        let pipeline = self
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(&name),
+                layout: Some(&self.pipeline_layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &constants,
+                    ..Default::default()
+                },
+                cache: cache.as_ref(),
+            });
+        let compile_s = compile_started.elapsed().as_secs_f64();
+        let io_started = Instant::now();
+        let data = cache.as_ref().and_then(|c| c.get_data());
+        if let (Some(file), Some(data)) = (&file, &data) {
+            if loaded.as_deref() != Some(data.as_slice()) {
+                if let Err(w) = file.write(data) {
+                    warnings.push(w);
+                }
+            }
         }
-        let p = slot
-            .get_or_init(|| compile(&self.device, &self.pipeline_layout, label, &source(), true))
-            .clone();
-        self.check()?;
-        Ok(p)
+        cache_io_s += io_started.elapsed().as_secs_f64();
+        let mut startup = self.startup.lock().expect("start-up slot");
+        startup.shader_s += shader_s;
+        startup.pipelines_s += compile_s;
+        startup.cache_io_s += cache_io_s;
+        startup.compiles.push((name, compile_s));
+        startup.cache_bytes += data.map_or(0, |d| d.len() as u64);
+        if file.is_some() {
+            if loaded.is_some() {
+                startup.cache_hits += 1;
+            } else {
+                startup.cache_misses += 1;
+            }
+        }
+        for w in warnings {
+            if !self.quiet {
+                eprintln!("warning: pipeline cache: {w}");
+            }
+            startup.warnings.push(w);
+        }
+        pipeline
+    }
+
+    /// A wgpu pipeline cache seeded with `data` (wgpu checks its own header and starts empty
+    /// when the data does not fit this adapter); None when wgpu refuses to make one.
+    fn pipeline_cache(&self, label: &str, data: Option<&[u8]>) -> Option<wgpu::PipelineCache> {
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        // SAFETY: `data` is what `PipelineCache::get_data` returned for this adapter, driver and
+        // pipeline, as the cache file's key and checksum (checked in `CacheFile::read`) attest.
+        let cache = unsafe {
+            self.device
+                .create_pipeline_cache(&wgpu::PipelineCacheDescriptor {
+                    label: Some(label),
+                    data,
+                    fallback: true,
+                })
+        };
+        pollster::block_on(scope.pop()).is_none().then_some(cache)
     }
 
     fn run_model<M: VehicleModel>(
@@ -449,7 +878,8 @@ impl GpuEngine {
             0
         };
         // Each per-run buffer must fit one storage binding.
-        let batch = self.max_batch_runs_for(std::mem::size_of::<M::State<f32>>().max(band_bytes) as u64);
+        let batch =
+            self.max_batch_runs_for(std::mem::size_of::<M::State<f32>>().max(band_bytes) as u64);
         let mut out = Vec::with_capacity((runs.end - runs.start) as usize);
         let mut first = runs.start;
         while first < runs.end {
@@ -539,11 +969,7 @@ impl GpuEngine {
                     usage,
                 })
         };
-        let designs_buf = buffer(
-            "designs",
-            &designs,
-            wgpu::BufferUsages::STORAGE,
-        );
+        let designs_buf = buffer("designs", &designs, wgpu::BufferUsages::STORAGE);
         let specs_buf = buffer(
             "run_specs",
             bytemuck::cast_slice(&specs),
@@ -617,10 +1043,17 @@ impl GpuEngine {
                 entry(6, &band_states_buf),
             ],
         });
+        let mut first_dispatch = self
+            .startup
+            .lock()
+            .expect("start-up slot")
+            .first_dispatch_s
+            .is_none();
         for _ in 0..max_steps.div_ceil(chunk_steps) {
             if stop() {
                 return Err(GpuError::Stopped);
             }
+            let dispatch_started = Instant::now();
             let mut encoder = self.device.create_command_encoder(&Default::default());
             {
                 let mut pass = encoder.begin_compute_pass(&Default::default());
@@ -633,6 +1066,12 @@ impl GpuEngine {
                 .poll(wgpu::PollType::wait_indefinitely())
                 .map_err(|e| GpuError::DeviceLost(e.to_string()))?;
             self.check()?;
+            if first_dispatch {
+                let s = dispatch_started.elapsed().as_secs_f64();
+                let mut startup = self.startup.lock().expect("start-up slot");
+                startup.first_dispatch_s.get_or_insert(s);
+                first_dispatch = false;
+            }
         }
         let mut encoder = self.device.create_command_encoder(&Default::default());
         encoder.copy_buffer_to_buffer(&states_buf, 0, &readback, 0, states_bytes.len() as u64);
