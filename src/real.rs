@@ -365,13 +365,21 @@ impl<const N: usize> Real for F32xN<N> {
     fn abs(self) -> Self {
         F32xN(lanes(|i| self.0[i].abs()))
     }
+    // A plain loop rather than `lanes`: `std::array::from_fn` with a closure this large may stay
+    // a call, compiled for the baseline instead of the group's vector width.
     #[inline(always)]
-    fn model_pow(self, e: Self) -> Self {
-        F32xN(lanes(|i| model_pow_f32(self.0[i], e.0[i])))
+    fn model_pow(mut self, e: Self) -> Self {
+        for (v, e) in self.0.iter_mut().zip(e.0) {
+            *v = model_pow_f32(*v, e);
+        }
+        self
     }
     #[inline(always)]
-    fn model_tanh(self) -> Self {
-        F32xN(lanes(|i| model_tanh_f32(self.0[i])))
+    fn model_tanh(mut self) -> Self {
+        for v in self.0.iter_mut() {
+            *v = model_tanh_f32(*v);
+        }
+        self
     }
     #[inline(always)]
     fn floor(self) -> Self {

@@ -142,6 +142,8 @@ pub struct RunSummary {
     /// The signal the run stopped on; a single file is then not written, a dataset keeps its
     /// finished parts and the part in flight is discarded.
     pub stopped: Option<Stop>,
+    /// The GPU engine's start-up (adapter, device, pipelines, first dispatch), when it ran.
+    pub gpu_startup: Option<crate::engine::gpu::Startup>,
 }
 
 /// Runs `plan` into `sink`: checks where the results and the run log go (never over an input,
@@ -244,6 +246,10 @@ pub fn run_study<O: Observer>(
         ),
         Engine::Gpu(..) => "f32".to_string(),
     };
+    let gpu_startup = match &engine {
+        Engine::Gpu(g, _) => Some(g.startup()),
+        Engine::Cpu => None,
+    };
     let stopped = match written {
         Ok(()) => None,
         Err(Error::Interrupted { name, signal }) => Some(Stop { name, signal }),
@@ -264,6 +270,7 @@ pub fn run_study<O: Observer>(
         engine: engine_label,
         output: target.path().to_path_buf(),
         stopped,
+        gpu_startup,
     };
     if let Some(log) = log {
         write_run_log(&log, plan, &summary)?;

@@ -161,7 +161,9 @@ mod layout {
     use hydrogas::metrics::Accumulator;
     use hydrogas::model::control::{ControlParams, ControllerState};
     use hydrogas::model::hsu::HsuParams;
-    use hydrogas::model::in_plane::{InPlaneParams, InPlaneRunState, InPlaneState, SeatAccumulator};
+    use hydrogas::model::in_plane::{
+        InPlaneParams, InPlaneRunState, InPlaneState, SeatAccumulator,
+    };
     use hydrogas::model::quarter_car::{QuarterCarParams, QuarterCarState, RunState};
     use hydrogas::real::KahanSum;
     use std::collections::{BTreeMap, BTreeSet};
@@ -234,7 +236,10 @@ mod layout {
 
     /// The WGSL struct `name` as (member name, offset, type) and its size.
     fn wgsl_struct(m: &naga::Module, name: &str) -> Option<(Vec<Member>, usize)> {
-        let (_, ty) = m.types.iter().find(|(_, t)| t.name.as_deref() == Some(name))?;
+        let (_, ty) = m
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))?;
         let naga::TypeInner::Struct { members, span } = &ty.inner else {
             return None;
         };
@@ -291,7 +296,10 @@ mod layout {
                 errors.push(format!("{name}: Rust {r:?} but WGSL {w:?}"));
             }
         }
-        let size = rust_size(layouts, &WgslType::Struct(layouts.get_key_value(name).unwrap().0));
+        let size = rust_size(
+            layouts,
+            &WgslType::Struct(layouts.get_key_value(name).unwrap().0),
+        );
         if size != span {
             errors.push(format!("{name}: {size} B in Rust, {span} B in WGSL"));
         }

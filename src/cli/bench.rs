@@ -56,7 +56,8 @@ pub struct BenchOptions {
 }
 
 pub fn bench(o: &BenchOptions) -> Result<()> {
-    let (sizes, steps, threads, cpu_only, bands) = (&o.sizes, o.steps, o.threads, o.cpu_only, o.bands);
+    let (sizes, steps, threads, cpu_only, bands) =
+        (&o.sizes, o.steps, o.threads, o.cpu_only, o.bands);
     let width = o.lane_width.unwrap_or_else(LaneWidth::detect);
     if !LaneWidth::available().contains(&width) {
         return Err(Error::Input {

@@ -91,6 +91,9 @@ pub fn run(
             plan.runs() as f64 / summary.wall_s,
             shown
         );
+        if let Some(startup) = &summary.gpu_startup {
+            eprintln!("{}", startup.summary());
+        }
     }
     Ok(())
 }

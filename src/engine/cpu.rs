@@ -94,7 +94,8 @@ impl<R: Scalar> ModelTask for AtSpeed<'_, R> {
         let mut band_state = BandState::default();
         let done = advance_with_bands(&mut r, s.steps, self.stop, s.bands, &mut band_state);
         done.then(|| {
-            let finished = M::finish(p, &r.run, 0).with_bands(s.bands.map(|_| band_state.finish(0)));
+            let finished =
+                M::finish(p, &r.run, 0).with_bands(s.bands.map(|_| band_state.finish(0)));
             run_result(plan, design_id, Some(finished), s.steps)
         })
     }

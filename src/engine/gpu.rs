@@ -4,13 +4,12 @@
 //! are read back, and the CPU closes them with the same `Accumulator::finish`.
 
 use super::setup::{run_result, run_setup, Prepared};
+use super::shaders::shader;
 use super::RunResult;
 use crate::metrics::bands::{BandFilters, BandState};
-use crate::model::in_plane::InPlane;
 use crate::model::quarter_car::QuarterCar;
-use crate::model::VehicleModel;
+use crate::model::{with_model, ModelTask, VehicleModel};
 use crate::study::plan::Plan;
-use crate::study::spec::ModelKind;
 use std::collections::HashMap;
 use std::ops::Range;
 use std::path::PathBuf;
@@ -719,18 +718,16 @@ impl GpuEngine {
         runs: Range<u64>,
         stop: &dyn Fn() -> bool,
     ) -> Result<Vec<RunResult>, GpuError> {
-        let bands = prepared.has_bands();
-        match plan.model() {
-            ModelKind::QuarterCar => {
-                let pipeline =
-                    self.pipeline("quarter_car", bands, super::shaders::quarter_car_shader)?;
-                self.run_model::<QuarterCar>(&pipeline, plan, prepared, runs, stop)
-            }
-            ModelKind::InPlane => {
-                let pipeline = self.pipeline("in_plane", bands, super::shaders::in_plane_shader)?;
-                self.run_model::<InPlane>(&pipeline, plan, prepared, runs, stop)
-            }
-        }
+        with_model(
+            plan.model(),
+            GpuRange {
+                engine: self,
+                plan,
+                prepared,
+                runs,
+                stop,
+            },
+        )
     }
 
     /// The pipeline of shader `label` (from `source`) with `SEAT_BANDS` set to `bands`,
@@ -1140,5 +1137,24 @@ impl GpuEngine {
         drop(view);
         readback.unmap();
         Ok(results)
+    }
+}
+
+/// A range of runs on the GPU, for the plan's model: its pipeline (compiled the first time it is
+/// needed), then its batches.
+struct GpuRange<'a> {
+    engine: &'a GpuEngine,
+    plan: &'a Plan,
+    prepared: &'a Prepared<f32>,
+    runs: Range<u64>,
+    stop: &'a dyn Fn() -> bool,
+}
+
+impl ModelTask for GpuRange<'_> {
+    type Output = Result<Vec<RunResult>, GpuError>;
+    fn run<M: VehicleModel>(self) -> Self::Output {
+        let g = self.engine;
+        let pipeline = g.pipeline(M::NAME, self.prepared.has_bands(), shader::<M>)?;
+        g.run_model::<M>(&pipeline, self.plan, self.prepared, self.runs, self.stop)
     }
 }

@@ -1,6 +1,7 @@
 //! The CPU engine's fast path: N runs per [`F32xN`], so that the compiler vectorises the model
-//! across runs (the way Mesa's lavapipe vectorises the WGSL across invocations): 16 lanes on a
-//! processor with AVX-512, 8 with AVX2, chosen at run time from one source. Runs that share
+//! across runs (the way Mesa's lavapipe vectorises the WGSL across invocations): 8 lanes
+//! compiled for AVX2, or 16 compiled for AVX-512 ([`LaneWidth`], chosen at run time; one
+//! source). Runs that share
 //! their discrete settings (the u32 members of the model's parameters: law, actuator, spring and
 //! damper kind, PID sampling, stations) and their length are grouped N at a time; every lane
 //! computes exactly what the scalar f32 engine computes.
@@ -110,8 +111,8 @@ fn run_group<M: VehicleModel, const N: usize>(
         .iter()
         .enumerate()
         .map(|(i, j)| {
-            let finished =
-                M::finish(&p, &group.run, i).with_bands(bands.as_ref().map(|_| band_state.finish(i)));
+            let finished = M::finish(&p, &group.run, i)
+                .with_bands(bands.as_ref().map(|_| band_state.finish(i)));
             (
                 j.slot,
                 run_result(plan, j.design_id, Some(finished), j.steps),
@@ -155,8 +156,19 @@ pub enum LaneWidth {
 }
 
 impl LaneWidth {
-    /// The widest this processor runs.
+    /// The width the engine runs by default: eight lanes compiled for AVX2 where the processor
+    /// has it, also on one with AVX-512, where sixteen lanes measured slower for the
+    /// quarter-car (1.7e7 against 2.2e7 run-steps/s) and 5 % faster for the in-plane vehicle
+    /// (`hydrogas bench --lane-width avx512` times them).
     pub fn detect() -> LaneWidth {
+        match LaneWidth::widest() {
+            LaneWidth::Avx512 => LaneWidth::Avx2,
+            w => w,
+        }
+    }
+
+    /// The widest this processor runs.
+    pub fn widest() -> LaneWidth {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
@@ -171,7 +183,7 @@ impl LaneWidth {
 
     /// Every width this processor can run, narrowest first.
     pub fn available() -> Vec<LaneWidth> {
-        let widest = LaneWidth::detect();
+        let widest = LaneWidth::widest();
         [LaneWidth::Portable, LaneWidth::Avx2, LaneWidth::Avx512]
             .into_iter()
             .filter(|w| *w as u8 <= widest as u8)
@@ -209,7 +221,9 @@ impl LaneWidth {
             // SAFETY: `available` offers a width only where the processor has its features
             // (AVX-512F implies AVX2).
             #[cfg(target_arch = "x86_64")]
-            LaneWidth::Avx512 if jobs.len() > LANES => unsafe { run_group_avx512(plan, jobs, stop) },
+            LaneWidth::Avx512 if jobs.len() > LANES => unsafe {
+                run_group_avx512(plan, jobs, stop)
+            },
             #[cfg(target_arch = "x86_64")]
             LaneWidth::Avx512 | LaneWidth::Avx2 => unsafe { run_group_avx2(plan, jobs, stop) },
             _ => run_group::<M, LANES>(plan, jobs, stop),
@@ -217,8 +231,8 @@ impl LaneWidth {
     }
 }
 
-/// Simulates a range of runs in f32, in lane groups of the widest width, in parallel; results
-/// in run order.
+/// Simulates a range of runs in f32, in lane groups of the default width ([`LaneWidth::detect`]),
+/// in parallel; results in run order.
 pub fn run_range_lanes(plan: &Plan, prepared: &Prepared<f32>, runs: Range<u64>) -> Vec<RunResult> {
     run_range_lanes_with(plan, prepared, runs, LaneWidth::detect())
 }

@@ -3,7 +3,9 @@
 //! ([`run_result`]), and the stop-checked step loop ([`advance_with_bands`]).
 
 use super::{RunResult, Status};
-use crate::metrics::bands::{BandFilters, BandMetrics, BandState, NoBands, SeatBands, SeatSpectrum};
+use crate::metrics::bands::{
+    BandFilters, BandMetrics, BandState, NoBands, SeatBands, SeatSpectrum,
+};
 use crate::model::in_plane::{InPlane, InPlaneParams};
 use crate::model::quarter_car::{QuarterCar, QuarterCarParams};
 use crate::model::road::Road;

@@ -45,6 +45,8 @@ pub struct Finished {
 pub trait VehicleModel: Send + Sync + 'static {
     /// The study's `model` value this type serves.
     const KIND: ModelKind;
+    /// A short name for labels (GPU pipelines, their cache files).
+    const NAME: &'static str;
     /// The WGSL modules of the model after the shared ones, in dependency order.
     const WGSL: &'static [(&'static str, &'static str)];
     /// WGSL names of the parameter and run-state structs and of the advance function, which
@@ -108,4 +110,37 @@ pub fn with_model<T: ModelTask>(kind: ModelKind, task: T) -> T::Output {
         ModelKind::QuarterCar => task.run::<quarter_car::QuarterCar>(),
         ModelKind::InPlane => task.run::<in_plane::InPlane>(),
     }
+}
+
+/// The items of a [`VehicleModel`] impl that follow from its two shared structs (declared with
+/// [`shared_struct!`](crate::shared_struct), the parameters with `gather`): their WGSL names,
+/// the lane gather and settings, and the bytes the GPU shares.
+#[macro_export]
+macro_rules! vehicle_model_structs {
+    ($params:ident, $state:ident) => {
+        const WGSL_PARAMS: &'static str = stringify!($params);
+        const WGSL_STATE: &'static str = stringify!($state);
+        type Params<R: $crate::real::Real> = $params<R>;
+        type State<R: $crate::real::Real> = $state<R>;
+        #[inline(always)]
+        fn gather<const N: usize>(
+            p: [&$params<f32>; N],
+        ) -> Option<$params<$crate::real::F32xN<N>>> {
+            $crate::layout::Gather::<N>::gather(p)
+        }
+        fn settings(p: &$params<f32>) -> Vec<u32> {
+            let mut out = Vec::new();
+            $crate::layout::Gather::<1>::settings(p, &mut out);
+            out
+        }
+        fn params_bytes(p: &[$params<f32>]) -> &[u8] {
+            bytemuck::cast_slice(p)
+        }
+        fn state_bytes(s: &[$state<f32>]) -> &[u8] {
+            bytemuck::cast_slice(s)
+        }
+        fn states_from_bytes(bytes: &[u8]) -> Vec<$state<f32>> {
+            bytemuck::pod_collect_to_vec(bytes)
+        }
+    };
 }

@@ -18,7 +18,7 @@ use crate::model::hsu::{kinematics, spring_force_n, unit_force, HsuParams};
 use crate::model::quarter_car::unilateral_contact_n;
 use crate::model::road::{Road, RoadInput};
 use crate::model::{Finished, NoEquilibrium, RunEnd, VehicleModel};
-use crate::real::{Count, F32xN, KahanSum, Mask, Real, Scalar};
+use crate::real::{Count, KahanSum, Mask, Real, Scalar};
 use crate::study::spec::{Model, ModelKind, G_MPS2, MAX_STATIONS};
 
 /// Units per station (left and right, lumped).
@@ -554,7 +554,11 @@ pub fn in_plane_initial_state<R: Real>(p: &InPlaneParams<R>) -> InPlaneRunState<
 
 /// `a` where `m` is set, else `b`, component-wise.
 #[inline(always)]
-fn in_plane_select<R: Real>(m: R::Mask, a: &InPlaneState<R>, b: &InPlaneState<R>) -> InPlaneState<R> {
+fn in_plane_select<R: Real>(
+    m: R::Mask,
+    a: &InPlaneState<R>,
+    b: &InPlaneState<R>,
+) -> InPlaneState<R> {
     let arr = |a: &[R; MAX_STATIONS], b: &[R; MAX_STATIONS]| -> [R; MAX_STATIONS] {
         std::array::from_fn(|i| R::select(m, a[i], b[i]))
     };
@@ -892,6 +896,7 @@ pub struct InPlane;
 
 impl VehicleModel for InPlane {
     const KIND: ModelKind = ModelKind::InPlane;
+    const NAME: &'static str = "in_plane";
     const WGSL: &'static [(&'static str, &'static str)] = &[
         (
             "quarter_car.wgsl",
@@ -899,11 +904,8 @@ impl VehicleModel for InPlane {
         ),
         ("in_plane.wgsl", include_str!("in_plane.wgsl")),
     ];
-    const WGSL_PARAMS: &'static str = "InPlaneParams";
-    const WGSL_STATE: &'static str = "InPlaneRunState";
     const WGSL_ADVANCE: &'static str = "in_plane_advance";
-    type Params<R: Real> = InPlaneParams<R>;
-    type State<R: Real> = InPlaneRunState<R>;
+    crate::vehicle_model_structs!(InPlaneParams, InPlaneRunState);
 
     fn prepare<R: Scalar>(m: &Model) -> Result<InPlaneParams<R>, NoEquilibrium> {
         InPlaneParams::new(m)
@@ -951,23 +953,5 @@ impl VehicleModel for InPlane {
     }
     fn bridge_m(m: &Model) -> Option<f64> {
         Some(m.in_plane.track_contact_length_m)
-    }
-    #[inline(always)]
-    fn gather<const N: usize>(p: [&InPlaneParams<f32>; N]) -> Option<InPlaneParams<F32xN<N>>> {
-        crate::layout::Gather::<N>::gather(p)
-    }
-    fn settings(p: &InPlaneParams<f32>) -> Vec<u32> {
-        let mut out = Vec::new();
-        crate::layout::Gather::<1>::settings(p, &mut out);
-        out
-    }
-    fn params_bytes(p: &[InPlaneParams<f32>]) -> &[u8] {
-        bytemuck::cast_slice(p)
-    }
-    fn state_bytes(s: &[InPlaneRunState<f32>]) -> &[u8] {
-        bytemuck::cast_slice(s)
-    }
-    fn states_from_bytes(bytes: &[u8]) -> Vec<InPlaneRunState<f32>> {
-        bytemuck::pod_collect_to_vec(bytes)
     }
 }

@@ -14,7 +14,7 @@ use crate::model::hsu::{kinematics, spring_force_n, unit_force, HsuParams};
 pub use crate::model::road::{LaneRoads, Road, RoadInput};
 use crate::model::{Finished, VehicleModel};
 pub use crate::model::{NoEquilibrium, RunEnd};
-use crate::real::{Count, F32xN, Mask, Real, Scalar};
+use crate::real::{Count, Mask, Real, Scalar};
 use crate::study::spec::{Model, ModelKind, G_MPS2};
 
 crate::shared_struct! {
@@ -502,13 +502,11 @@ pub struct QuarterCar;
 
 impl VehicleModel for QuarterCar {
     const KIND: ModelKind = ModelKind::QuarterCar;
+    const NAME: &'static str = "quarter_car";
     const WGSL: &'static [(&'static str, &'static str)] =
         &[("quarter_car.wgsl", include_str!("quarter_car.wgsl"))];
-    const WGSL_PARAMS: &'static str = "QuarterCarParams";
-    const WGSL_STATE: &'static str = "RunState";
     const WGSL_ADVANCE: &'static str = "quarter_car_advance";
-    type Params<R: Real> = QuarterCarParams<R>;
-    type State<R: Real> = RunState<R>;
+    crate::vehicle_model_structs!(QuarterCarParams, RunState);
 
     fn prepare<R: Scalar>(m: &Model) -> Result<QuarterCarParams<R>, NoEquilibrium> {
         QuarterCarParams::new(m)
@@ -556,25 +554,5 @@ impl VehicleModel for QuarterCar {
     }
     fn bridge_m(_: &Model) -> Option<f64> {
         None
-    }
-    #[inline(always)]
-    fn gather<const N: usize>(
-        p: [&QuarterCarParams<f32>; N],
-    ) -> Option<QuarterCarParams<F32xN<N>>> {
-        crate::layout::Gather::<N>::gather(p)
-    }
-    fn settings(p: &QuarterCarParams<f32>) -> Vec<u32> {
-        let mut out = Vec::new();
-        crate::layout::Gather::<1>::settings(p, &mut out);
-        out
-    }
-    fn params_bytes(p: &[QuarterCarParams<f32>]) -> &[u8] {
-        bytemuck::cast_slice(p)
-    }
-    fn state_bytes(s: &[RunState<f32>]) -> &[u8] {
-        bytemuck::cast_slice(s)
-    }
-    fn states_from_bytes(bytes: &[u8]) -> Vec<RunState<f32>> {
-        bytemuck::pod_collect_to_vec(bytes)
     }
 }
