@@ -1,8 +1,8 @@
 // The entry point of every model: one invocation per run, advancing its state by at most
 // `chunk.steps` steps per dispatch (short dispatches keep GPU watchdogs quiet); the state stays
 // in `states` between dispatches. `ModelParams`, `ModelRunState` and `model_advance` name the
-// model's structs and advance function (written by src/engine/shaders.rs); twin of the run loop
-// of src/engine/cpu.rs.
+// model's structs and advance function (written by src/engine/shaders.rs); twin of the CPU
+// engine's stop-checked loop (`advance_with_bands` in src/engine/setup.rs).
 
 @group(0) @binding(0) var<storage, read> designs: array<ModelParams>;
 @group(0) @binding(1) var<storage, read> run_specs: array<RunSpec>;

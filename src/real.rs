@@ -1,6 +1,6 @@
 //! The number types the model is generic over: `f32` (the GPU's precision), `f64` (the
-//! reference), and [`F32xN`], N f32 runs side by side (8 for AVX2, 16 for AVX-512) so that the compiler vectorises the
-//! CPU engine across runs. One source serves all three, as rapier does for f32/f64: value
+//! reference), and [`F32xN`], N f32 runs side by side (8 for AVX2, 16 for AVX-512) so that the
+//! compiler vectorises the CPU engine across runs. One source serves all three, as rapier does for f32/f64: value
 //! comparisons give a [`Real::Mask`] and branches are [`Real::select`]s, so a lane computes
 //! exactly what the scalar f32 model computes.
 
@@ -231,11 +231,6 @@ pub struct M32xN<const N: usize>(pub [u32; N]);
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct U32xN<const N: usize>(pub [u32; N]);
-
-/// Eight runs side by side.
-pub type F32x8 = F32xN<LANES>;
-/// Sixteen runs side by side.
-pub type F32x16 = F32xN<WIDE_LANES>;
 
 impl<const N: usize> Default for F32xN<N> {
     fn default() -> Self {

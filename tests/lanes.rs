@@ -1,4 +1,4 @@
-//! The CPU engine's eight-lane f32 path computes, run for run, the same bits as one run at a
+//! The CPU engine's lane groups (every width this processor runs) compute, run for run, the same bits as one run at a
 //! time — whatever runs share a lane group.
 
 use hydrogas::engine::cpu::{run_range_scalar, Prepared};

@@ -51,7 +51,7 @@ pub struct BenchOptions {
     pub threads: Option<usize>,
     pub cpu_only: bool,
     pub bands: bool,
-    /// The f32 lane width (default: the widest this processor runs).
+    /// The f32 lane width (default: `LaneWidth::detect`, eight AVX2 lanes where the processor has AVX2).
     pub lane_width: Option<LaneWidth>,
 }
 

@@ -144,7 +144,7 @@ enum Command {
         /// Vehicle models to time, comma-separated.
         #[arg(long, value_delimiter = ',', default_values_t = [BenchModel::QuarterCar, BenchModel::InPlane])]
         models: Vec<BenchModel>,
-        /// The CPU engine's f32 lane groups (default: the widest this processor runs).
+        /// The CPU engine's f32 lane groups (default: eight AVX2 lanes where the processor has AVX2).
         #[arg(long)]
         lane_width: Option<BenchLanes>,
     },

@@ -17,7 +17,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 use wgpu::util::DeviceExt;
 
-/// Invocations per workgroup (`@workgroup_size` of `quarter_car_main.wgsl`).
+/// Invocations per workgroup (`@workgroup_size` of `shaders/main.wgsl`).
 pub const WORKGROUP_SIZE: u32 = 64;
 /// Run-steps one dispatch aims at (in quarter-car steps); a dispatch advances each run by this
 /// over the batch size and the model's step cost.
@@ -925,7 +925,7 @@ impl GpuEngine {
         let band_states: Vec<BandState<f32>> =
             vec![BandState::default(); if bands { n } else { 1 }];
         let mut specs = Vec::with_capacity(n);
-        let mut states = Vec::with_capacity(n);
+        let mut states = Vec::with_capacity(n * std::mem::size_of::<M::State<f32>>());
         let mut max_steps = 0u32;
         for id in runs.clone() {
             let ix = plan.run_index(id);

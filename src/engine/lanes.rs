@@ -171,7 +171,9 @@ impl LaneWidth {
     pub fn widest() -> LaneWidth {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx2")
+            {
                 return LaneWidth::Avx512;
             }
             if std::arch::is_x86_feature_detected!("avx2") {

@@ -1,6 +1,6 @@
 //! The WGSL sources, composed by concatenation in dependency order (WGSL resolves module-scope
 //! names regardless of order, so concatenation is all the linking they need): the shared
-//! modules, the model's own (from its folder), three aliases naming the model's parameter and
+//! modules, the model's own (from its folder), two aliases and a wrapper naming the model's parameter and
 //! state structs and its advance function, and the one entry point. Each file mirrors one Rust
 //! module function by function.
 

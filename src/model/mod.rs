@@ -43,8 +43,6 @@ pub struct Finished {
 /// advance, finish. `advance` is one source for every number type: a lane computes the bits
 /// the one-run f32 path computes.
 pub trait VehicleModel: Send + Sync + 'static {
-    /// The study's `model` value this type serves.
-    const KIND: ModelKind;
     /// A short name for labels (GPU pipelines, their cache files).
     const NAME: &'static str;
     /// The WGSL modules of the model after the shared ones, in dependency order.
@@ -64,9 +62,9 @@ pub trait VehicleModel: Send + Sync + 'static {
     fn prepare<R: Scalar>(m: &Model) -> Result<Self::Params<R>, NoEquilibrium>;
     /// The state a run starts from: static equilibrium.
     fn initial<R: Real>(p: &Self::Params<R>) -> Self::State<R>;
-    /// Advances over steps `steps` (the step counter shared by all lanes), each lane up to its
-    /// `step_end` or until it diverges, with metrics from `metrics_from_step` on; the seat's
-    /// acceleration and a_w go to `bands`.
+    /// Advances over steps `steps` (the step counter shared by all lanes; every running lane is
+    /// at `steps.start`), each lane up to its `step_end` or until it diverges, with metrics from
+    /// `metrics_from_step` on; the seat's acceleration and a_w go to `bands`.
     #[allow(clippy::too_many_arguments)]
     fn advance<R: Real>(
         p: &Self::Params<R>,

@@ -19,7 +19,7 @@ use crate::model::quarter_car::unilateral_contact_n;
 use crate::model::road::{Road, RoadInput};
 use crate::model::{Finished, NoEquilibrium, RunEnd, VehicleModel};
 use crate::real::{Count, KahanSum, Mask, Real, Scalar};
-use crate::study::spec::{Model, ModelKind, G_MPS2, MAX_STATIONS};
+use crate::study::spec::{Model, G_MPS2, MAX_STATIONS};
 
 /// Units per station (left and right, lumped).
 pub const UNITS_PER_STATION: f64 = 2.0;
@@ -576,7 +576,9 @@ fn in_plane_select<R: Real>(
 /// Advances an in-plane run over steps `steps` (the counter shared by all lanes), lane by lane
 /// up to its `step_end` or until it diverges, in the quarter-car's order per step: every
 /// station's controller, the RK4 step, the metrics samples from `metrics_from_step` on, and
-/// `observe(step, state, outputs)` for traces. A lane that has ended keeps its state and metrics.
+/// `observe(step, state, outputs)` for traces. A lane that has ended keeps its integrated state
+/// and metrics (its controller memory, which nothing reads again, goes on updating). Every
+/// running lane starts at `steps.start`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn in_plane_advance<R: Real>(
@@ -895,7 +897,6 @@ fn rotate_rows(m: &mut [Vec<f64>], p: usize, q: usize, c: f64, s: f64) {
 pub struct InPlane;
 
 impl VehicleModel for InPlane {
-    const KIND: ModelKind = ModelKind::InPlane;
     const NAME: &'static str = "in_plane";
     const WGSL: &'static [(&'static str, &'static str)] = &[
         (

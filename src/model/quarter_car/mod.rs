@@ -15,7 +15,7 @@ pub use crate::model::road::{LaneRoads, Road, RoadInput};
 use crate::model::{Finished, VehicleModel};
 pub use crate::model::{NoEquilibrium, RunEnd};
 use crate::real::{Count, Mask, Real, Scalar};
-use crate::study::spec::{Model, ModelKind, G_MPS2};
+use crate::study::spec::{Model, G_MPS2};
 
 crate::shared_struct! {
     /// Quarter-car parameters in the engine's precision, laid out as the shaders' `QuarterCarParams`.
@@ -123,6 +123,7 @@ impl<R: Real> QuarterCarParams<R> {
 
 crate::shared_struct! {
     /// Dynamic state: displacements from static equilibrium, velocities, and the valve opening.
+    #[repr(C)]
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct QuarterCarState<R> {
         pub hull_z_m: R,
@@ -385,7 +386,9 @@ pub fn quarter_car_initial_state<R: Real>(p: &QuarterCarParams<R>) -> RunState<R
 /// lane up to its `step_end` or until it diverges: per step, the controller update, the RK4
 /// step, the metrics sample from `metrics_from_step` on, and `observe(step, state, outputs,
 /// valve command)` for traces; `bands` takes the seat's acceleration and a_w after the comfort
-/// filters ([`NoBands`] when the study has none). A lane that has ended keeps its state and metrics.
+/// filters ([`NoBands`] when the study has none). A lane that has ended keeps its integrated state
+/// and metrics (its controller memory, which nothing reads again, goes on updating). Every running
+/// lane starts at `steps.start`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn quarter_car_advance<R: Real>(
@@ -501,7 +504,6 @@ pub fn simulate_quarter_car<R: Scalar>(
 pub struct QuarterCar;
 
 impl VehicleModel for QuarterCar {
-    const KIND: ModelKind = ModelKind::QuarterCar;
     const NAME: &'static str = "quarter_car";
     const WGSL: &'static [(&'static str, &'static str)] =
         &[("quarter_car.wgsl", include_str!("quarter_car.wgsl"))];

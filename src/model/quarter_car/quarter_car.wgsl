@@ -1,4 +1,4 @@
-// The quarter-car and its RK4 step: twin of src/model/quarter_car.rs.
+// The quarter-car and its RK4 step: twin of src/model/quarter_car/mod.rs.
 
 struct QuarterCarParams {
     hsu: HsuParams,
