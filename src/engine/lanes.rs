@@ -157,9 +157,9 @@ pub enum LaneWidth {
 
 impl LaneWidth {
     /// The width the engine runs by default: eight lanes compiled for AVX2 where the processor
-    /// has it, also on one with AVX-512, where sixteen lanes measured slower for the
-    /// quarter-car (1.7e7 against 2.2e7 run-steps/s) and 5 % faster for the in-plane vehicle
-    /// (`hydrogas bench --lane-width avx512` times them).
+    /// has it, also on one with AVX-512, where sixteen lanes measured slower (quarter-car 1.76e7
+    /// against 2.8e7 run-steps/s, in-plane 2.1e6 against 3.4e6; `hydrogas bench --lane-width
+    /// avx512` times them).
     pub fn detect() -> LaneWidth {
         match LaneWidth::widest() {
             LaneWidth::Avx512 => LaneWidth::Avx2,

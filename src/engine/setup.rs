@@ -186,17 +186,24 @@ pub fn never() -> bool {
 /// or of one f64 in-plane run on the reference machine.
 pub const STOP_CHECK_STEPS: u32 = 1 << 16;
 
-/// Calls `advance(first..end)` over steps `0..steps` in chunks of [`STOP_CHECK_STEPS`], asking
-/// `stop` before each; false when it stopped. The models resume at any step, so the chunks
-/// compute the bits one call would.
-pub fn advance_until(steps: u32, stop: Stop, mut advance: impl FnMut(Range<u32>)) -> bool {
+/// Integrates `run` over steps `0..steps` in chunks of [`STOP_CHECK_STEPS`], asking `stop`
+/// before each; false when it stopped. The models resume at any step, so the chunks compute the
+/// bits one call would. Inlined, closure-free, so that a lane group's loop is compiled for the
+/// group's vector width (a closure here stayed a function of its own, built for the baseline).
+#[inline(always)]
+pub fn advance_until<R: Real>(
+    run: &mut impl Steps<R>,
+    steps: u32,
+    stop: Stop,
+    sink: &mut impl SeatSpectrum<R>,
+) -> bool {
     let mut first = 0;
     while first < steps {
         if stop() {
             return false;
         }
         let end = first.saturating_add(STOP_CHECK_STEPS).min(steps);
-        advance(first..end);
+        run.steps(first..end, sink);
         first = end;
     }
     true
@@ -249,6 +256,7 @@ pub trait Steps<R: Real> {
 /// Integrates `run` over `0..total` in stop-checked chunks ([`advance_until`]) with the bands of
 /// `filters` summed into `state`, or with none: one loop per kind of sink, so that a run without
 /// bands carries no band code. False when it stopped.
+#[inline(always)]
 pub fn advance_with_bands<R: Real>(
     run: &mut impl Steps<R>,
     total: u32,
@@ -259,8 +267,8 @@ pub fn advance_with_bands<R: Real>(
     match filters {
         Some(filters) => {
             let mut sink = SeatBands { filters, state };
-            advance_until(total, stop, |steps| run.steps(steps, &mut sink))
+            advance_until(run, total, stop, &mut sink)
         }
-        None => advance_until(total, stop, |steps| run.steps(steps, &mut NoBands)),
+        None => advance_until(run, total, stop, &mut NoBands),
     }
 }
