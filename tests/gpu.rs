@@ -2,6 +2,8 @@
 //! Needs a GPU adapter (lavapipe is one): without one these tests skip with a message, unless
 //! HYDROGAS_REQUIRE_GPU=1, where they fail.
 
+mod common;
+
 use hydrogas::engine::cpu::{run_range, Prepared};
 use hydrogas::engine::gpu::GpuEngine;
 use hydrogas::engine::{run_batch, Engine, RunResult};
@@ -12,16 +14,7 @@ use hydrogas::study::Study;
 use std::path::Path;
 
 fn engine() -> Option<GpuEngine> {
-    match GpuEngine::new(true) {
-        Ok(g) => Some(g),
-        Err(e) if std::env::var("HYDROGAS_REQUIRE_GPU").as_deref() == Ok("1") => {
-            panic!("HYDROGAS_REQUIRE_GPU=1 but no GPU engine: {e}")
-        }
-        Err(e) => {
-            eprintln!("skipping GPU test: {e} (set HYDROGAS_REQUIRE_GPU=1 to make this a failure)");
-            None
-        }
-    }
+    common::gpu_engine()
 }
 
 fn plan(name: &str) -> Plan {

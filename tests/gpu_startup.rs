@@ -3,6 +3,8 @@
 //! points HYDROGAS_PIPELINE_CACHE_DIR at a temporary directory, never the user's cache. Needs a
 //! GPU adapter (lavapipe is one): without one these tests skip, unless HYDROGAS_REQUIRE_GPU=1.
 
+mod common;
+
 use hydrogas::engine::cpu::Prepared;
 use hydrogas::engine::gpu::{CacheUse, GpuEngine, Startup, PIPELINE_CACHE_DIR_ENV};
 use hydrogas::study::plan::Plan;
@@ -20,16 +22,7 @@ fn engine(dir: Option<&Path>) -> Option<GpuEngine> {
         Some(d) => std::env::set_var(PIPELINE_CACHE_DIR_ENV, d),
         None => std::env::set_var(PIPELINE_CACHE_DIR_ENV, "off"),
     }
-    match GpuEngine::new(true) {
-        Ok(g) => Some(g),
-        Err(e) if std::env::var("HYDROGAS_REQUIRE_GPU").as_deref() == Ok("1") => {
-            panic!("HYDROGAS_REQUIRE_GPU=1 but no GPU engine: {e}")
-        }
-        Err(e) => {
-            eprintln!("skipping GPU test: {e} (set HYDROGAS_REQUIRE_GPU=1 to make this a failure)");
-            None
-        }
-    }
+    common::gpu_engine()
 }
 
 /// Six short quarter-car runs (one pipeline, quick to compile).

@@ -32,44 +32,6 @@ pub struct Cli {
     command: Command,
 }
 
-/// A vehicle model `bench` times.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum BenchModel {
-    QuarterCar,
-    InPlane,
-}
-
-impl BenchModel {
-    fn kind(self) -> hydrogas::study::spec::ModelKind {
-        match self {
-            BenchModel::QuarterCar => hydrogas::study::spec::ModelKind::QuarterCar,
-            BenchModel::InPlane => hydrogas::study::spec::ModelKind::InPlane,
-        }
-    }
-}
-
-impl std::fmt::Display for BenchModel {
-    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-        use clap::ValueEnum;
-        f.write_str(
-            self.to_possible_value()
-                .expect("no skipped values")
-                .get_name(),
-        )
-    }
-}
-
-/// The CPU engine's f32 lane groups `bench` times.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum BenchLanes {
-    /// Eight lanes in portable code.
-    Portable,
-    /// Eight lanes, AVX2.
-    Avx2,
-    /// Sixteen lanes, AVX-512.
-    Avx512,
-}
-
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Run a study and write one row per run to an Arrow IPC or Parquet file or dataset.
@@ -142,11 +104,11 @@ enum Command {
         #[arg(long)]
         bands: bool,
         /// Vehicle models to time, comma-separated.
-        #[arg(long, value_delimiter = ',', default_values_t = [BenchModel::QuarterCar, BenchModel::InPlane])]
-        models: Vec<BenchModel>,
+        #[arg(long, value_delimiter = ',', default_values = ["quarter-car", "in-plane"])]
+        models: Vec<hydrogas::study::spec::ModelKind>,
         /// The CPU engine's f32 lane groups (default: eight AVX2 lanes where the processor has AVX2).
         #[arg(long)]
-        lane_width: Option<BenchLanes>,
+        lane_width: Option<hydrogas::engine::lanes::LaneWidth>,
     },
     /// Pareto fronts: non-dominated sorting of the rows (or of designs aggregated over terrain
     /// realisations with --robust) into ranked fronts, crowding distance, hypervolume against a
@@ -429,17 +391,13 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             models,
             lane_width,
         } => bench::bench(&bench::BenchOptions {
-            models: models.iter().map(|m| m.kind()).collect(),
+            models,
             sizes,
             steps,
             threads,
             cpu_only,
             bands,
-            lane_width: lane_width.map(|w| match w {
-                BenchLanes::Portable => hydrogas::engine::lanes::LaneWidth::Portable,
-                BenchLanes::Avx2 => hydrogas::engine::lanes::LaneWidth::Avx2,
-                BenchLanes::Avx512 => hydrogas::engine::lanes::LaneWidth::Avx512,
-            }),
+            lane_width,
         }),
         Command::Pareto {
             datasets,

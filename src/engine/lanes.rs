@@ -145,7 +145,7 @@ fn run_group_avx512<M: VehicleModel>(
 }
 
 /// The instruction set lane groups are compiled for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum LaneWidth {
     /// Eight lanes in portable code.
     Portable,

@@ -11,7 +11,7 @@ use std::sync::Arc;
 pub const G_MPS2: f64 = 9.80665;
 
 /// Which vehicle model a study integrates.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum ModelKind {
     QuarterCar,

@@ -117,3 +117,18 @@ pub fn parts(dir: &Path) -> Vec<(String, Vec<u8>)> {
     v.sort();
     v
 }
+
+/// A GPU engine on any adapter (lavapipe too); None, with a message, when there is none, unless
+/// `HYDROGAS_REQUIRE_GPU=1`, which makes it a failure.
+pub fn gpu_engine() -> Option<hydrogas::engine::gpu::GpuEngine> {
+    match hydrogas::engine::gpu::GpuEngine::new(true) {
+        Ok(g) => Some(g),
+        Err(e) if std::env::var("HYDROGAS_REQUIRE_GPU").as_deref() == Ok("1") => {
+            panic!("HYDROGAS_REQUIRE_GPU=1 but no GPU engine: {e}")
+        }
+        Err(e) => {
+            eprintln!("skipping GPU test: {e} (set HYDROGAS_REQUIRE_GPU=1 to make this a failure)");
+            None
+        }
+    }
+}
