@@ -26,7 +26,9 @@ fn model_exp2(y: f32) -> f32 {
     let k = floor(yc + 0.5);
     let g = (yc - k) * LN_2;
     let poly = 1.0 + g * (1.0 + g * (1.0 / 2.0 + g * (1.0 / 6.0 + g * (1.0 / 24.0 + g * (1.0 / 120.0 + g * (1.0 / 720.0 + g * (1.0 / 5040.0)))))));
-    return poly * bitcast<f32>(u32(i32(k) + 127) << 23u);
+    // 2^k from the low bits of 2^23 + 127 + k (k + 127 in [1, 254] is an integer).
+    let biased = bitcast<u32>(k + (127.0 + 8388608.0)) & 0xffu;
+    return poly * bitcast<f32>(biased << 23u);
 }
 
 fn model_pow(x: f32, e: f32) -> f32 {

@@ -470,7 +470,11 @@ pub fn model_exp2_f32(y: f32) -> f32 {
                 + g * (1.0 / 6.0
                     + g * (1.0 / 24.0
                         + g * (1.0 / 120.0 + g * (1.0 / 720.0 + g * (1.0 / 5040.0)))))));
-    poly * f32::from_bits(((k as i32 + 127) as u32) << 23)
+    // 2^k: k + 127 ∈ [1, 254] is an integer, so the low bits of 2^23 + 127 + k hold it exactly
+    // (the bits of ((k as i32 + 127) as u32) << 23, without a float-to-int conversion, which
+    // stays scalar in the lanes).
+    let biased = (k + (127.0 + 8_388_608.0)).to_bits() & 0xff;
+    poly * f32::from_bits(biased << 23)
 }
 
 /// x^e = 2^(e log2 x) for x > 0: the shaders' `model_pow`.

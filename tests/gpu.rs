@@ -9,6 +9,7 @@ use hydrogas::engine::gpu::GpuEngine;
 use hydrogas::engine::{run_batch, Engine, RunResult};
 use hydrogas::metrics::comfort::COMFORT_METRICS;
 use hydrogas::metrics::FLOAT_METRICS;
+use hydrogas::model::{DetailColumn, DetailValue};
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use std::path::Path;
@@ -74,8 +75,48 @@ fn is_extreme(name: &str) -> bool {
         || name == "crest_factor"
 }
 
+/// The model's detail values of one run against the CPU's (`detail`: the plan's columns).
+/// Per-unit metrics are compared on the scale of the run: 1e-4 of the largest value over the
+/// units (a nearly idle station's small numbers carry the same absolute error), and a station
+/// whose tyre or stop grazes its threshold for a while flips many samples on a last-bit
+/// difference, so counted fractions get 0.2 % of the run. A column named after a row metric
+/// with `_per_station` is judged as that metric; `station_accel_rms_mps2` as `accel_rms_mps2`.
+/// Single values (the pitch figures) are held to the parity tolerances, counts to equality.
+fn compare_detail(i: usize, detail: &[DetailColumn], gpu: &[DetailValue], cpu: &[DetailValue]) {
+    assert_eq!(gpu.len(), detail.len(), "run {i}: detail values");
+    assert_eq!(cpu.len(), detail.len(), "run {i}: detail values");
+    for (column, (g, c)) in detail.iter().zip(gpu.iter().zip(cpu)) {
+        let name = column.name.as_str();
+        match (g, c) {
+            (DetailValue::Float(a), DetailValue::Float(b)) => assert!(
+                (a - b).abs() <= PARITY_RELATIVE * b.abs() + PARITY_ABSOLUTE,
+                "run {i} {name}: gpu {a} vs cpu {b}"
+            ),
+            (DetailValue::FloatPerUnit(gs), DetailValue::FloatPerUnit(cs)) => {
+                assert_eq!(gs.len(), cs.len(), "run {i} {name}: units");
+                let metric = name.strip_suffix("_per_station").unwrap_or(name);
+                let scale = cs.iter().map(|v| v.abs()).fold(0.0, f64::max);
+                let counted = metric.ends_with("_fraction") && metric != "sws_used_fraction";
+                let extreme = is_extreme(metric);
+                for (unit, (a, b)) in gs.iter().zip(cs).enumerate() {
+                    let d = (a - b).abs();
+                    let ok = d <= PARITY_ABSOLUTE
+                        || d <= PARITY_RELATIVE * scale
+                        || (extreme && d <= EXTREME_RELATIVE * scale)
+                        || (counted && d <= STATION_COUNT_ABSOLUTE);
+                    assert!(ok, "run {i} {name} [{}]: gpu {a} vs cpu {b}", unit + 1);
+                }
+            }
+            (DetailValue::CountPerUnit(a), DetailValue::CountPerUnit(b)) => {
+                assert_eq!(a, b, "run {i} {name}")
+            }
+            _ => panic!("run {i} {name}: gpu {g:?} vs cpu {c:?}, of different kinds"),
+        }
+    }
+}
+
 /// Largest relative difference per metric; panics on any status difference or tolerance miss.
-fn compare(gpu: &[RunResult], cpu: &[RunResult]) -> Vec<(&'static str, f64)> {
+fn compare(plan: &Plan, gpu: &[RunResult], cpu: &[RunResult]) -> Vec<(&'static str, f64)> {
     assert_eq!(gpu.len(), cpu.len());
     let names: Vec<&'static str> = FLOAT_METRICS
         .iter()
@@ -89,42 +130,11 @@ fn compare(gpu: &[RunResult], cpu: &[RunResult]) -> Vec<(&'static str, f64)> {
         let (Some(gm), Some(cm)) = (g.metrics, c.metrics) else {
             continue;
         };
-        // In-plane runs: every station's own metrics and the pitch figures too.
-        if let (Some(gi), Some(ci)) = (&g.in_plane, &c.in_plane) {
-            // Station metrics are compared on the scale of the run: 1e-4 of the largest value
-            // over the stations (a nearly idle station's small numbers carry the same absolute
-            // error), and a station whose tyre or stop grazes its threshold for a while flips
-            // many samples on a last-bit difference, so counted fractions get 0.2 % of the run.
-            for (k, name) in FLOAT_METRICS.iter().enumerate() {
-                let scale = ci
-                    .stations
-                    .iter()
-                    .map(|m| m.floats()[k].abs())
-                    .fold(0.0, f64::max);
-                let counted = name.ends_with("_fraction") && *name != "sws_used_fraction";
-                let extreme = is_extreme(name);
-                for (st, (gs, cs)) in gi.stations.iter().zip(&ci.stations).enumerate() {
-                    let (a, b) = (gs.floats()[k], cs.floats()[k]);
-                    let d = (a - b).abs();
-                    let ok = d <= PARITY_ABSOLUTE
-                        || d <= PARITY_RELATIVE * scale
-                        || (extreme && d <= EXTREME_RELATIVE * scale)
-                        || (counted && d <= STATION_COUNT_ABSOLUTE);
-                    assert!(ok, "run {i} station {} {name}: gpu {a} vs cpu {b}", st + 1);
-                }
-            }
-            let (gs, cs) = (gi.seat, ci.seat);
-            for (a, b) in [
-                (gs.pitch_rate_rms_radps, cs.pitch_rate_rms_radps),
-                (gs.pitch_rate_peak_radps, cs.pitch_rate_peak_radps),
-                (gs.pitch_accel_rms_radps2, cs.pitch_accel_rms_radps2),
-                (gs.pitch_accel_peak_radps2, cs.pitch_accel_peak_radps2),
-            ] {
-                assert!(
-                    (a - b).abs() <= PARITY_RELATIVE * b.abs() + PARITY_ABSOLUTE,
-                    "run {i} pitch: gpu {a} vs cpu {b}"
-                );
-            }
+        // The model's own columns too (in-plane runs: the pitch figures and every station's
+        // metrics).
+        assert_eq!(g.detail.is_some(), c.detail.is_some(), "run {i}: detail");
+        if let (Some(gd), Some(cd)) = (&g.detail, &c.detail) {
+            compare_detail(i, &plan.detail, gd, cd);
         }
         assert_eq!(gm.stop_contacts, cm.stop_contacts, "run {i}: stop contacts");
         // The seat's 1/3-octave rms, on the scale of the spectrum (1e-4 of its largest band):
@@ -208,7 +218,7 @@ fn gpu_matches_cpu_f32_on_every_bundled_study() {
         let prepared = Prepared::<f32>::new(&plan);
         let cpu = run_range(&plan, &prepared, 0..plan.runs());
         let g = gpu.run_range(&plan, &prepared, 0..plan.runs()).unwrap();
-        for (metric, rel) in compare(&g, &cpu) {
+        for (metric, rel) in compare(&plan, &g, &cpu) {
             eprintln!("{name}: {metric:<26} largest relative difference {rel:.2e}");
         }
     }
@@ -359,7 +369,7 @@ fn in_plane_seat_bands_match_on_both_engines() {
     let prepared = Prepared::<f32>::new(&plan);
     let cpu = run_range(&plan, &prepared, 0..plan.runs());
     let g = gpu.run_range(&plan, &prepared, 0..plan.runs()).unwrap();
-    compare(&g, &cpu);
+    compare(&plan, &g, &cpu);
     let f64_runs = run_range(&plan, &Prepared::<f64>::new(&plan), 0..plan.runs());
     for (i, (a, b)) in cpu.iter().zip(&f64_runs).enumerate() {
         let (a, b) = (

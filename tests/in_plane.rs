@@ -25,7 +25,8 @@ fn free_response(m: &Model, x0: InPlaneState<f64>, dt: f64, t_s: f64) -> (Vec<f6
     for k in 0..(t_s / dt) as u32 {
         z.push(x.hull_z_m);
         th.push(x.pitch_rad);
-        x = in_plane_rk4_step(&p, &x, &road, k, dt, &cmd).0;
+        let roads = station_roads_at_step(&p, &road, k, dt);
+        x = in_plane_rk4_step(&p, &x, &road, &roads, k, dt, &cmd).0;
     }
     (z, th)
 }

@@ -5,7 +5,8 @@
 use crate::error::{Error, Result};
 use crate::metrics::comfort::COMFORT_METRICS;
 use crate::metrics::FLOAT_METRICS;
-use crate::output::arrow::{BOUNDARY_COLUMNS, PITCH_METRICS};
+use crate::model::in_plane::PITCH_METRICS;
+use crate::output::arrow::BOUNDARY_COLUMNS;
 use arrow::array::{Array, ArrayRef, AsArray, Float64Array, StringArray, UInt64Array};
 use arrow::datatypes::{DataType, Field, Float64Type, Schema, UInt32Type, UInt64Type};
 use arrow::record_batch::RecordBatch;

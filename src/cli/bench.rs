@@ -109,12 +109,7 @@ fn bench_model(
 ) -> Result<()> {
     println!(
         "{:<48} {:>8} {:>12} {:>9} {:>14}",
-        format!(
-            "{} engine",
-            serde_json::to_string(&model)
-                .unwrap_or_default()
-                .trim_matches('"')
-        ),
+        format!("{} engine", model.name()),
         "runs",
         "run-steps",
         "seconds",

@@ -28,15 +28,15 @@ impl Status {
     }
 }
 
-/// One run's outcome: metrics exist for `ok` runs only. For the in-plane model `metrics` holds
-/// the seat's accelerations and, for every station metric, the largest over the stations;
-/// `in_plane` the pitch figures and each station's own metrics.
+/// One run's outcome: metrics and the model's detail values exist for `ok` runs only. For the
+/// in-plane model `metrics` holds the seat's accelerations and, for every station metric, the
+/// largest over the stations; `detail` the pitch figures and each station's own metrics.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunResult {
     pub status: Status,
     pub metrics: Option<Metrics>,
     pub steps: u32,
-    pub in_plane: Option<Box<crate::model::in_plane::InPlaneMetrics>>,
+    pub detail: crate::model::Detail,
 }
 
 /// Floating-point precision of an engine.

@@ -132,12 +132,9 @@ impl<R: Scalar> Prepared<R> {
 }
 
 impl Finished {
-    /// The run's seat bands, in its row and in its per-unit detail.
+    /// The run's seat bands, in its row.
     pub fn with_bands(mut self, bands: Option<BandMetrics>) -> Self {
         self.metrics.bands = bands;
-        if let Some(m) = self.in_plane.as_mut() {
-            m.bands = bands;
-        }
         self
     }
 }
@@ -150,12 +147,12 @@ pub fn run_result(
     finished: Option<Finished>,
     steps: u32,
 ) -> RunResult {
-    let (status, metrics, steps, in_plane) = match finished {
+    let (status, metrics, steps, detail) = match finished {
         Some(Finished {
             end: RunEnd::Ok,
             metrics,
-            in_plane,
-        }) => (Status::Ok, Some(plan.close_bands(metrics)), steps, in_plane),
+            detail,
+        }) => (Status::Ok, Some(plan.close_bands(metrics)), steps, detail),
         Some(Finished {
             end: RunEnd::Diverged(step),
             ..
@@ -169,7 +166,7 @@ pub fn run_result(
         status,
         metrics,
         steps,
-        in_plane,
+        detail,
     }
 }
 

@@ -14,6 +14,7 @@ use crate::metrics::bands::SeatSpectrum;
 use crate::metrics::Metrics;
 use crate::real::{F32xN, Real, Scalar};
 use crate::study::spec::{Model, ModelKind};
+use characteristics::Linearised;
 use road::RoadInput;
 use std::ops::Range;
 
@@ -29,13 +30,54 @@ pub enum RunEnd {
     Diverged(u32),
 }
 
-/// What a finished run measured: the row's metrics and, for models with more than one unit,
-/// the per-unit detail behind them.
+/// A model's own result column, after the shared ones.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DetailColumn {
+    pub name: String,
+    pub kind: DetailKind,
+}
+
+/// What a detail column holds per row.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DetailKind {
+    /// One f64.
+    Float,
+    /// A list of f64, one per unit (of this many units).
+    FloatPerUnit(usize),
+    /// A list of u32 counts, one per unit (of this many units).
+    CountPerUnit(usize),
+}
+
+impl DetailKind {
+    /// Bytes of one row's value: 8 per f64, 4 per u32.
+    pub fn bytes(self) -> usize {
+        match self {
+            DetailKind::Float => 8,
+            DetailKind::FloatPerUnit(n) => 8 * n,
+            DetailKind::CountPerUnit(n) => 4 * n,
+        }
+    }
+}
+
+/// One row's value of a detail column, of the column's kind.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DetailValue {
+    Float(f64),
+    FloatPerUnit(Vec<f64>),
+    CountPerUnit(Vec<u32>),
+}
+
+/// One run's values of its model's detail columns, in their order; behind one thin pointer, so
+/// that a row without them (a failed run, a model without detail columns) holds 8 bytes.
+pub type Detail = Option<Box<Vec<DetailValue>>>;
+
+/// What a finished run measured: the row's metrics and the model's detail values behind them
+/// ([`VehicleModel::detail_columns`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Finished {
     pub end: RunEnd,
     pub metrics: Metrics,
-    pub in_plane: Option<Box<in_plane::InPlaneMetrics>>,
+    pub detail: Detail,
 }
 
 /// A vehicle model as the engines see it: parameters and run state generic over the number
@@ -52,6 +94,9 @@ pub trait VehicleModel: Send + Sync + 'static {
     const WGSL_PARAMS: &'static str;
     const WGSL_STATE: &'static str;
     const WGSL_ADVANCE: &'static str;
+    /// Parameter keys no sweep or variant may vary, each with the reason (the error's text
+    /// after the key).
+    const FIXED_KEYS: &'static [(&'static str, &'static str)];
 
     /// One design's parameters: f32 and u32 members only, laid out as the WGSL struct.
     type Params<R: Real>: Copy + Send + Sync;
@@ -84,6 +129,11 @@ pub trait VehicleModel: Send + Sync + 'static {
     fn step_cost(m: &Model) -> u64;
     /// The track bridges the profile over this length before the wheels meet it, m.
     fn bridge_m(m: &Model) -> Option<f64>;
+    /// The design's linearisation at static (its dt bound and static travel).
+    fn linearise(m: &Model) -> Result<Linearised, NoEquilibrium>;
+    /// The model's own result columns, after the shared ones, in the order of the values its
+    /// `finish` gives.
+    fn detail_columns(m: &Model) -> Vec<DetailColumn>;
 
     /// N designs' f32 parameters as one lane group's, or None when their discrete settings
     /// (u32 members) differ.

@@ -53,6 +53,8 @@ pub struct LaneRoads<'a, const N: usize> {
     pub speed_mps: F32xN<N>,
     /// Index of each profile's last sample, as f32.
     pub last: F32xN<N>,
+    /// Each profile's last sample, m: the road beyond the profile's end.
+    pub z_last_m: F32xN<N>,
 }
 
 impl<'a, const N: usize> LaneRoads<'a, N> {
@@ -62,6 +64,7 @@ impl<'a, const N: usize> LaneRoads<'a, N> {
             cells_per_m: F32xN(roads.map(|r| r.cells_per_m)),
             speed_mps: F32xN(roads.map(|r| r.speed_mps)),
             last: F32xN(roads.map(|r| (r.z_m.len() - 1) as f32)),
+            z_last_m: F32xN(roads.map(|r| r.z_m[r.z_m.len() - 1])),
         }
     }
 }
@@ -71,17 +74,15 @@ impl<const N: usize> RoadInput<F32xN<N>> for LaneRoads<'_, N> {
     fn terrain(&self, x_m: F32xN<N>) -> (F32xN<N>, F32xN<N>) {
         let cell = (x_m * self.cells_per_m).max(F32xN::ZERO);
         let beyond = cell.ge(self.last);
-        let (mut z0, mut z1, mut z_last, mut base) =
-            (F32xN::ZERO, F32xN::ZERO, F32xN::ZERO, F32xN::ZERO);
+        let (mut z0, mut z1, mut base) = (F32xN::ZERO, F32xN::ZERO, F32xN::ZERO);
         for i in 0..N {
             let z = self.z_m[i];
-            let last = z.len() - 1;
-            let k = (cell.0[i] as usize).min(last - 1);
-            (z0.0[i], z1.0[i], z_last.0[i], base.0[i]) = (z[k], z[k + 1], z[last], k as f32);
+            let k = (cell.0[i] as usize).min(z.len() - 2);
+            (z0.0[i], z1.0[i], base.0[i]) = (z[k], z[k + 1], k as f32);
         }
         let frac = (cell - base).min(F32xN::ONE);
         let slope = (z1 - z0) * self.cells_per_m;
-        let z = F32xN::select(beyond, z_last, z0 + frac * (z1 - z0));
+        let z = F32xN::select(beyond, self.z_last_m, z0 + frac * (z1 - z0));
         let slope = F32xN::select(beyond, F32xN::ZERO, slope);
         (z, slope)
     }

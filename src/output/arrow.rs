@@ -8,11 +8,9 @@ use crate::error::{Error, Result};
 use crate::metrics::bands::{band_centre_hz, BandMetrics, BANDS};
 use crate::metrics::boundaries::BoundaryExposure;
 use crate::metrics::comfort::{comfort_label, COMFORT_METRICS};
-use crate::metrics::Metrics;
 use crate::metrics::FLOAT_METRICS;
-use crate::model::in_plane::SeatMetrics;
+use crate::model::{DetailColumn, DetailKind, DetailValue};
 use crate::study::plan::{DesignState, Plan};
-use crate::study::spec::ModelKind;
 use arrow::array::{
     ArrayRef, FixedSizeListArray, Float64Array, StringArray, UInt32Array, UInt64Array,
 };
@@ -22,14 +20,6 @@ use arrow::record_batch::RecordBatch;
 use std::collections::HashMap;
 use std::sync::Arc;
 use toml::Value;
-
-/// Pitch columns of in-plane runs, in output order.
-pub const PITCH_METRICS: [&str; 4] = [
-    "pitch_rate_rms_radps",
-    "pitch_rate_peak_radps",
-    "pitch_accel_rms_radps2",
-    "pitch_accel_peak_radps2",
-];
 
 /// Who computed the results, for the metadata.
 #[derive(Clone, Debug)]
@@ -89,24 +79,7 @@ pub fn schema(plan: &Plan, provenance: &Provenance) -> Result<Arc<Schema>> {
     }
     fields.push(Field::new("comfort_label", DataType::Utf8, true));
     fields.extend(exposure_fields(plan));
-    if plan.model() == ModelKind::InPlane {
-        let n = plan.study.base.in_plane.station_positions_m.len() as i32;
-        for name in PITCH_METRICS {
-            fields.push(Field::new(name, DataType::Float64, true));
-        }
-        let list = |name: String, t: DataType| {
-            Field::new(
-                name,
-                DataType::FixedSizeList(Arc::new(Field::new("item", t, false)), n),
-                true,
-            )
-        };
-        fields.push(list("station_accel_rms_mps2".into(), DataType::Float64));
-        for name in FLOAT_METRICS.iter().skip(2) {
-            fields.push(list(format!("{name}_per_station"), DataType::Float64));
-        }
-        fields.push(list("stop_contacts_per_station".into(), DataType::UInt32));
-    }
+    fields.extend(plan.detail.iter().map(detail_field));
     let base_json =
         serde_json::to_string(&plan.study.base).map_err(|e| Error::Run(e.to_string()))?;
     let mut metadata = HashMap::from([
@@ -130,14 +103,7 @@ pub fn schema(plan: &Plan, provenance: &Provenance) -> Result<Arc<Schema>> {
             "hydrogas.seed".to_string(),
             plan.study.info.seed.to_string(),
         ),
-        (
-            "hydrogas.model".to_string(),
-            match plan.model() {
-                ModelKind::QuarterCar => "quarter-car",
-                ModelKind::InPlane => "in-plane",
-            }
-            .to_string(),
-        ),
+        ("hydrogas.model".to_string(), plan.model().name()),
     ]);
     if let Some(b) = &plan.boundaries {
         metadata.insert(
@@ -223,9 +189,7 @@ pub fn record_batch(
             .map(|m| comfort_label(m.comfort.accel_wk_rms_mps2))
     }))));
     exposure_columns(plan, results, &mut cols)?;
-    if plan.model() == ModelKind::InPlane {
-        in_plane_columns(plan, results, &mut cols)?;
-    }
+    detail_columns(plan, results, &mut cols)?;
     RecordBatch::try_new(schema.clone(), cols)
         .map_err(|e| Error::Run(format!("building the result table: {e}")))
 }
@@ -319,64 +283,100 @@ fn exposure_columns(plan: &Plan, results: &[RunResult], cols: &mut Vec<ArrayRef>
     Ok(())
 }
 
-/// The in-plane columns: pitch figures, then each station metric as a fixed-size list (one
-/// value per station, front first; the row's list is null unless its status is `ok`).
-fn in_plane_columns(plan: &Plan, results: &[RunResult], cols: &mut Vec<ArrayRef>) -> Result<()> {
-    let n = plan.study.base.in_plane.station_positions_m.len();
-    let seat = |f: fn(&SeatMetrics) -> f64| -> ArrayRef {
-        Arc::new(Float64Array::from_iter(
-            results
-                .iter()
-                .map(|r| r.in_plane.as_ref().map(|m| f(&m.seat))),
-        ))
+/// The field of a model's detail column: Float64, or a fixed-size list of one item per unit
+/// (null unless the row's status is `ok`).
+fn detail_field(c: &DetailColumn) -> Field {
+    let list = |t: DataType, n: usize| {
+        DataType::FixedSizeList(Arc::new(Field::new("item", t, false)), n as i32)
     };
-    cols.push(seat(|s| s.pitch_rate_rms_radps));
-    cols.push(seat(|s| s.pitch_rate_peak_radps));
-    cols.push(seat(|s| s.pitch_accel_rms_radps2));
-    cols.push(seat(|s| s.pitch_accel_peak_radps2));
+    let t = match c.kind {
+        DetailKind::Float => DataType::Float64,
+        DetailKind::FloatPerUnit(n) => list(DataType::Float64, n),
+        DetailKind::CountPerUnit(n) => list(DataType::UInt32, n),
+    };
+    Field::new(c.name.clone(), t, true)
+}
+
+/// The model's detail columns ([`Plan::detail`]), from each run's detail values (null where a
+/// run has none; a list's units front first, as the model gives them).
+fn detail_columns(plan: &Plan, results: &[RunResult], cols: &mut Vec<ArrayRef>) -> Result<()> {
     let nulls = NullBuffer::from(
         results
             .iter()
-            .map(|r| r.in_plane.is_some())
+            .map(|r| r.detail.is_some())
             .collect::<Vec<bool>>(),
     );
-    let fail =
-        |e: arrow::error::ArrowError| Error::Run(format!("building per-station columns: {e}"));
-    let list = |values: ArrayRef, t: DataType| -> Result<ArrayRef> {
-        let item = Arc::new(Field::new("item", t, false));
-        Ok(Arc::new(
-            FixedSizeListArray::try_new(item, n as i32, values, Some(nulls.clone()))
-                .map_err(fail)?,
-        ))
-    };
-    let per_station = |f: &dyn Fn(&Metrics) -> f64| -> Result<ArrayRef> {
-        let values: Vec<f64> = results
-            .iter()
-            .flat_map(|r| match &r.in_plane {
-                Some(m) => m.stations.iter().map(f).collect::<Vec<f64>>(),
-                None => vec![0.0; n],
-            })
-            .collect();
-        list(Arc::new(Float64Array::from(values)), DataType::Float64)
-    };
-    cols.push(per_station(&|m| m.accel_rms_mps2)?);
-    for k in 2..FLOAT_METRICS.len() {
-        cols.push(per_station(&|m| m.floats()[k])?);
-    }
-    let contacts: Vec<u32> = results
+    let columns = plan.detail.len();
+    if let Some(d) = results
         .iter()
-        .flat_map(|r| match &r.in_plane {
-            Some(m) => m
-                .stations
-                .iter()
-                .map(|s| s.stop_contacts)
-                .collect::<Vec<u32>>(),
-            None => vec![0; n],
-        })
-        .collect();
-    cols.push(list(
-        Arc::new(UInt32Array::from(contacts)),
-        DataType::UInt32,
-    )?);
+        .flat_map(|r| &r.detail)
+        .find(|d| d.len() != columns)
+    {
+        return Err(Error::Run(format!(
+            "building the model's columns: a run gives {} values for {columns} columns",
+            d.len()
+        )));
+    }
+    for (j, c) in plan.detail.iter().enumerate() {
+        let fail = |e: String| Error::Run(format!("building the column `{}`: {e}", c.name));
+        let list = |values: ArrayRef, t: DataType, n: usize| -> Result<ArrayRef> {
+            let item = Arc::new(Field::new("item", t, false));
+            Ok(Arc::new(
+                FixedSizeListArray::try_new(item, n as i32, values, Some(nulls.clone()))
+                    .map_err(|e| fail(e.to_string()))?,
+            ))
+        };
+        let mismatch = || {
+            fail(format!(
+                "a run's value is not of the column's kind {:?}",
+                c.kind
+            ))
+        };
+        let values = results.iter().map(|r| r.detail.as_ref().map(|d| &d[j]));
+        cols.push(match c.kind {
+            DetailKind::Float => Arc::new(
+                values
+                    .map(|v| match v {
+                        None => Ok(None),
+                        Some(DetailValue::Float(x)) => Ok(Some(*x)),
+                        Some(_) => Err(mismatch()),
+                    })
+                    .collect::<Result<Float64Array>>()?,
+            ),
+            DetailKind::FloatPerUnit(n) => {
+                let flat = units(values, n, |v| match v {
+                    DetailValue::FloatPerUnit(x) => Some(x),
+                    _ => None,
+                })
+                .ok_or_else(mismatch)?;
+                list(Arc::new(Float64Array::from(flat)), DataType::Float64, n)?
+            }
+            DetailKind::CountPerUnit(n) => {
+                let flat = units(values, n, |v| match v {
+                    DetailValue::CountPerUnit(x) => Some(x),
+                    _ => None,
+                })
+                .ok_or_else(mismatch)?;
+                list(Arc::new(UInt32Array::from(flat)), DataType::UInt32, n)?
+            }
+        });
+    }
     Ok(())
+}
+
+/// The rows' unit lists of one column end to end, `n` zeros for a row without detail values;
+/// None where `pick` finds a row's value of another kind.
+fn units<'a, T: Copy + Default + 'a>(
+    rows: impl Iterator<Item = Option<&'a DetailValue>>,
+    n: usize,
+    pick: impl Fn(&'a DetailValue) -> Option<&'a Vec<T>>,
+) -> Option<Vec<T>> {
+    let mut flat = Vec::new();
+    for row in rows {
+        match row {
+            None => flat.extend(std::iter::repeat_n(T::default(), n)),
+            Some(v) => flat.extend_from_slice(pick(v)?),
+        }
+    }
+    Some(flat)
 }

@@ -6,6 +6,7 @@ use crate::engine::RunResult;
 use crate::metrics::bands::BANDS;
 use crate::metrics::comfort::COMFORT_METRICS;
 use crate::metrics::FLOAT_METRICS;
+use crate::model::{DetailColumn, VehicleModel};
 use serde::Deserialize;
 
 /// Runs per study: a 10^6-run study is a night on a GPU; 10^8 is a hundred times that and a
@@ -118,6 +119,9 @@ pub struct Size {
     pub max_profile_samples: u64,
     /// Bytes of one result row ([`row_bytes`]).
     pub row_bytes: u64,
+    /// Bytes of one design as held, before its axis indices ([`design_bytes`] of the plan's
+    /// model).
+    pub design_bytes: u64,
 }
 
 /// How an engine holds a plan: bytes per stored profile sample and runs per batch.
@@ -161,17 +165,14 @@ impl Memory {
     }
 }
 
-/// Bytes per design as the plan and the engines hold it: the model, its linearisation, one
-/// axis index per design axis, and the run parameters in f64 (the larger precision).
-fn design_bytes(axes: u64) -> u64 {
-    use crate::model::in_plane::InPlaneParams;
-    use crate::model::quarter_car::QuarterCarParams;
+/// Bytes per design as the plan and the engines hold it, before its axis indices (8 bytes
+/// each): the model, its linearisation, and model M's run parameters in f64 (the larger
+/// precision).
+pub fn design_bytes<M: VehicleModel>() -> u64 {
     (std::mem::size_of::<super::plan::Design>()
         + std::mem::size_of::<super::spec::Model>()
         + std::mem::size_of::<crate::model::characteristics::Linearised>()
-        + std::mem::size_of::<Option<QuarterCarParams<f64>>>()
-        + std::mem::size_of::<Option<InPlaneParams<f64>>>()) as u64
-        + 8 * axes
+        + std::mem::size_of::<Option<M::Params<f64>>>()) as u64
 }
 
 /// Buffers of one profile while it is built, bytes per sample: the random section and its
@@ -187,7 +188,7 @@ impl Size {
     pub fn memory(&self, h: Holding, design_axes: u64) -> Memory {
         let designs = self
             .designs
-            .saturating_mul(design_bytes(design_axes))
+            .saturating_mul(self.design_bytes + 8 * design_axes)
             .saturating_add(self.axis_values.saturating_mul(32));
         let profiles = self
             .terrain_samples
@@ -209,19 +210,20 @@ impl Size {
 }
 
 /// Bytes of a result row: ids, axes, speed, status, static travel, steps, the metrics, the
-/// comfort metrics and label (8 bytes each); for the in-plane model with `stations`, the pitch
-/// figures and one value per station of every station metric (4 bytes for the u32 ones).
-pub fn row_bytes(design_axes: usize, terrain_axes: usize, stations: usize, bands: bool) -> u64 {
+/// comfort metrics and label (8 bytes each), and the model's `detail` columns
+/// ([`DetailKind::bytes`](crate::model::DetailKind::bytes)).
+pub fn row_bytes(
+    design_axes: usize,
+    terrain_axes: usize,
+    detail: &[DetailColumn],
+    bands: bool,
+) -> u64 {
     let base =
         8 * (8 + design_axes + terrain_axes + FLOAT_METRICS.len() + COMFORT_METRICS.len() + 2);
     // Two band lists and the boundary columns.
     let bands = if bands { 8 * (2 * BANDS + 2) } else { 0 };
-    let in_plane = if stations > 0 {
-        8 * 4 + 8 * stations * (FLOAT_METRICS.len() - 1) + 4 * stations
-    } else {
-        0
-    };
-    (base + in_plane + bands) as u64
+    let detail: usize = detail.iter().map(|c| c.kind.bytes()).sum();
+    (base + detail + bands) as u64
 }
 
 /// A byte count for people: `512 B`, `3.2 KiB`, `41.0 MiB`, `2.50 GiB`.

@@ -3,11 +3,12 @@
 
 use super::limits::{self, over, Limits, Size};
 use super::sample::{all_numbers, numbers_or_strings, Method, SampleSpec, Sampler};
-use super::spec::{Model, ModelKind, Samples, Terrain, G_MPS2};
+use super::spec::{Model, ModelKind, Samples, Terrain};
 use super::Study;
 use crate::error::{Error, Result};
 use crate::metrics::boundaries::BoundaryTable;
-use crate::model::characteristics::{linearise, Linearised};
+use crate::model::characteristics::Linearised;
+use crate::model::{with_model, DetailColumn, ModelTask, NoEquilibrium, VehicleModel};
 use crate::text::number;
 use toml::Value;
 
@@ -72,6 +73,8 @@ pub struct Plan {
     pub speeds_kmh: Vec<f64>,
     /// Runs, steps, terrain samples and row bytes, checked against the study's `[limits]`.
     pub size: Size,
+    /// The model's own result columns, after the shared ones (of the study's base).
+    pub detail: Vec<DetailColumn>,
     /// The `[exposure] boundaries` table, read once.
     pub boundaries: Option<Boundaries>,
 }
@@ -84,20 +87,36 @@ pub struct Boundaries {
     pub sha256: String,
 }
 
-/// The design's linearisation at static (its dt bound and static travel). In-plane designs
-/// need their own static solve; the unit they linearise carries a station's share of the hull.
-fn design_linearisation(
-    model: &Model,
-    kind: ModelKind,
-) -> std::result::Result<Linearised, crate::model::quarter_car::NoEquilibrium> {
-    match kind {
-        ModelKind::QuarterCar => linearise(model),
-        ModelKind::InPlane => {
-            let st = crate::model::in_plane::in_plane_static(model)?;
-            let units = crate::model::in_plane::UNITS_PER_STATION;
-            let mut unit = model.clone();
-            unit.vehicle.sprung_mass_kg = st.station_force_n[0] / units / G_MPS2;
-            linearise(&unit)
+/// A design's linearisation at static by its model ([`VehicleModel::linearise`]).
+struct Linearise<'a>(&'a Model);
+
+impl ModelTask for Linearise<'_> {
+    type Output = std::result::Result<Linearised, NoEquilibrium>;
+    fn run<M: VehicleModel>(self) -> Self::Output {
+        M::linearise(self.0)
+    }
+}
+
+/// What the plan asks of its model once, given the study's base.
+struct ModelFacts {
+    /// Keys no sweep or variant may vary, with the reason ([`VehicleModel::FIXED_KEYS`]).
+    fixed_keys: &'static [(&'static str, &'static str)],
+    /// The model's own result columns ([`VehicleModel::detail_columns`]).
+    detail: Vec<DetailColumn>,
+    /// Bytes of one design as held, before its axis indices ([`limits::design_bytes`]).
+    design_bytes: u64,
+}
+
+/// The [`ModelFacts`] of the study's base model.
+struct BaseModel<'a>(&'a Model);
+
+impl ModelTask for BaseModel<'_> {
+    type Output = ModelFacts;
+    fn run<M: VehicleModel>(self) -> ModelFacts {
+        ModelFacts {
+            fixed_keys: M::FIXED_KEYS,
+            detail: M::detail_columns(self.0),
+            design_bytes: limits::design_bytes::<M>(),
         }
     }
 }
@@ -637,16 +656,14 @@ impl Plan {
             }
         }
         let model_kind = study.info.model;
-        if model_kind == ModelKind::InPlane {
-            let fixed = "in_plane.track_contact_length_m";
+        let facts = with_model(model_kind, BaseModel(&study.base));
+        for &(fixed, why) in facts.fixed_keys {
             if design_axes.iter().any(|a| a.name == fixed)
                 || variant_overrides
                     .iter()
                     .any(|ov| ov.iter().any(|(k, _)| k == fixed))
             {
-                return Err(bad(format!(
-                    "key `{fixed}`: the track-bridged profiles are shared by every design; expected it set once in [in_plane], not varied"
-                )));
+                return Err(bad(format!("key `{fixed}`: {why}")));
             }
         }
         let has_variants = !variant_overrides.is_empty();
@@ -712,12 +729,10 @@ impl Plan {
             row_bytes: limits::row_bytes(
                 n_axes,
                 terrain_axes.len(),
-                match model_kind {
-                    ModelKind::QuarterCar => 0,
-                    ModelKind::InPlane => study.base.in_plane.station_positions_m.len(),
-                },
+                &facts.detail,
                 study.exposure.bands_on(),
             ),
+            design_bytes: facts.design_bytes,
             ..Size::default()
         };
         check_memory(&size, n_axes as u64, &lim).map_err(&bad)?;
@@ -753,7 +768,7 @@ impl Plan {
             let model = resolve(&base, &ov).map_err(&bad)?;
             let state = match super::validate_model(&model) {
                 Err(e) => DesignState::Invalid(e.to_string()),
-                Ok(()) => match design_linearisation(&model, model_kind) {
+                Ok(()) => match with_model(model_kind, Linearise(&model)) {
                     Err(e) => DesignState::NoEquilibrium(e.0),
                     Ok(lin) => {
                         if model.simulation.dt_s > lin.max_stable_dt_s {
@@ -830,6 +845,7 @@ impl Plan {
             terrains,
             speeds_kmh,
             size,
+            detail: facts.detail,
         })
     }
 

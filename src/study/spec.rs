@@ -31,6 +31,16 @@ pub struct StudyInfo {
     pub description: String,
 }
 
+impl ModelKind {
+    /// The name a study gives the model (`quarter-car`, `in-plane`): its serde name.
+    pub fn name(self) -> String {
+        match serde_json::to_value(self) {
+            Ok(serde_json::Value::String(name)) => name,
+            _ => unreachable!("a unit variant serialises to its name"),
+        }
+    }
+}
+
 fn default_model() -> ModelKind {
     ModelKind::QuarterCar
 }

@@ -160,18 +160,23 @@ fn in_plane_rk4_combine(x_in: InPlaneState, dt_s: f32, k1_in: InPlaneState, k2_i
 struct InPlaneStep {
     next: InPlaneState,
     out: InPlaneOutputs,
+    roads_end: StationRoads,
 }
 
-fn in_plane_rk4_step(p: InPlaneParams, x: InPlaneState, road: BankRoad, step: u32, dt_s: f32, valve_cmd: array<f32, 8>) -> InPlaneStep {
+fn station_roads_at_step(p: InPlaneParams, road: BankRoad, step: u32, dt_s: f32) -> StationRoads {
+    return station_roads(p, road, f32(step) * dt_s);
+}
+
+// The station roads at the step's start come in, those at its end (the next step's start) go out.
+fn in_plane_rk4_step(p: InPlaneParams, x: InPlaneState, road: BankRoad, roads_start: StationRoads, step: u32, dt_s: f32, valve_cmd: array<f32, 8>) -> InPlaneStep {
     let half = 0.5;
-    let r0 = station_roads(p, road, f32(step) * dt_s);
     let rh = station_roads(p, road, (f32(step) + half) * dt_s);
-    let r1 = station_roads(p, road, f32(step + 1u) * dt_s);
-    let d1 = in_plane_derivative(p, x, r0, valve_cmd);
+    let r1 = station_roads_at_step(p, road, step + 1u, dt_s);
+    let d1 = in_plane_derivative(p, x, roads_start, valve_cmd);
     let k2 = in_plane_derivative(p, in_plane_axpy(x, half * dt_s, d1.dx), rh, valve_cmd).dx;
     let k3 = in_plane_derivative(p, in_plane_axpy(x, half * dt_s, k2), rh, valve_cmd).dx;
     let k4 = in_plane_derivative(p, in_plane_axpy(x, dt_s, k3), r1, valve_cmd).dx;
-    return InPlaneStep(in_plane_rk4_combine(x, dt_s, d1.dx, k2, k3, k4), d1.out);
+    return InPlaneStep(in_plane_rk4_combine(x, dt_s, d1.dx, k2, k3, k4), d1.out, r1);
 }
 
 struct SeatAccumulator {
@@ -210,6 +215,7 @@ fn in_plane_advance(p: InPlaneParams, road: BankRoad, dt_s: f32, run: ptr<functi
     var pos = p.station_position_m;
     var travel0 = p.static_travel_m;
     var contact0 = p.static_contact_force_n;
+    var roads_start = station_roads_at_step(p, road, (*run).step, dt_s);
     while ((*run).step < step_end && (*run).diverged == 0u) {
         let step = (*run).step;
         let x = (*run).x;
@@ -229,7 +235,8 @@ fn in_plane_advance(p: InPlaneParams, road: BankRoad, dt_s: f32, run: ptr<functi
                 x_step.valve_opening[i] = cmd[i];
             }
         }
-        let s = in_plane_rk4_step(p, x_step, road, step, dt_s, cmd);
+        let s = in_plane_rk4_step(p, x_step, road, roads_start, step, dt_s, cmd);
+        roads_start = s.roads_end;
         var out = s.out;
         let c = comfort_sample(p.comfort, (*run).comfort, out.seat_accel_mps2, step >= metrics_from_step);
         (*run).comfort = c.state;

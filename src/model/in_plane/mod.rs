@@ -8,16 +8,19 @@
 //! terrain at x(t) − (a_1 − a_i). Wheel motion is vertical (the arm's arc is neglected) and
 //! track tension is neglected. The driver's seat at a_d sees z̈ + a_d θ̈.
 
-use crate::metrics::bands::{BandMetrics, NoBands, SeatSpectrum};
+use crate::metrics::bands::{NoBands, SeatSpectrum};
 use crate::metrics::comfort::{ComfortFilters, ComfortMetrics, ComfortState};
-use crate::metrics::{Accumulator, Metrics};
+use crate::metrics::{Accumulator, Metrics, FLOAT_METRICS};
+use crate::model::characteristics::{linearise, Linearised};
 use crate::model::control::{
     control_update, initial_valve_opening, valve_is_state, ControlParams, ControllerState,
 };
 use crate::model::hsu::{kinematics, spring_force_n, unit_force, HsuParams};
 use crate::model::quarter_car::unilateral_contact_n;
 use crate::model::road::{Road, RoadInput};
-use crate::model::{Finished, NoEquilibrium, RunEnd, VehicleModel};
+use crate::model::{
+    DetailColumn, DetailKind, DetailValue, Finished, NoEquilibrium, RunEnd, VehicleModel,
+};
 use crate::real::{Count, KahanSum, Mask, Real, Scalar};
 use crate::study::spec::{Model, G_MPS2, MAX_STATIONS};
 
@@ -247,13 +250,22 @@ pub fn station_roads<R: Real>(
     road: &impl RoadInput<R>,
     t_s: R,
 ) -> [(R, R); MAX_STATIONS] {
-    std::array::from_fn(|i| {
-        if i < p.stations as usize {
-            road.road_behind(t_s, p.front_offset_m[i])
-        } else {
-            (R::ZERO, R::ZERO)
-        }
-    })
+    let mut roads = [(R::ZERO, R::ZERO); MAX_STATIONS];
+    for (i, r) in roads.iter_mut().enumerate().take(p.stations as usize) {
+        *r = road.road_behind(t_s, p.front_offset_m[i]);
+    }
+    roads
+}
+
+/// The roads under the stations at t_k = k dt (step k's start, step k − 1's end).
+#[inline(always)]
+pub fn station_roads_at_step<R: Real>(
+    p: &InPlaneParams<R>,
+    road: &impl RoadInput<R>,
+    step: u32,
+    dt_s: R,
+) -> [(R, R); MAX_STATIONS] {
+    station_roads(p, road, R::from_f64(step as f64) * dt_s)
 }
 
 /// State derivative of the in-plane vehicle; `valve_cmd` holds each station's command.
@@ -267,16 +279,18 @@ pub fn in_plane_derivative<R: Real>(
     let units = R::from_f64(UNITS_PER_STATION);
     let mut total_n = R::ZERO;
     let mut moment_nm = R::ZERO;
-    let mut unit = [(
-        R::ZERO,
-        R::ZERO,
-        R::ZERO,
-        R::ZERO,
-        R::ZERO,
-        R::ZERO,
-        R::ZERO,
-        R::Mask::splat(false),
-    ); MAX_STATIONS];
+    // Each station's outputs; `hull_accel_mps2` holds the station's position until the hull's
+    // accelerations are known.
+    let mut station = [StationOutputs {
+        hull_accel_mps2: R::ZERO,
+        travel_m: R::ZERO,
+        travel_rate_mps: R::ZERO,
+        contact_force_n: R::ZERO,
+        damper_n: R::ZERO,
+        damper_dp_pa: R::ZERO,
+        gas_pressure_pa: R::ZERO,
+        stop_contact: R::Mask::splat(false),
+    }; MAX_STATIONS];
     let mut dx = InPlaneState::default();
     for i in 0..p.stations as usize {
         let a = p.station_position_m[i];
@@ -306,16 +320,16 @@ pub fn in_plane_derivative<R: Real>(
         } else {
             R::ZERO
         };
-        unit[i] = (
+        station[i] = StationOutputs {
+            hull_accel_mps2: a,
             travel_m,
             travel_rate_mps,
-            contact_n,
-            u.damper_n,
-            u.damper_dp_pa,
-            u.gas_pressure_pa,
-            a,
-            u.stop_contact,
-        );
+            contact_force_n: contact_n,
+            damper_n: u.damper_n,
+            damper_dp_pa: u.damper_dp_pa,
+            gas_pressure_pa: u.gas_pressure_pa,
+            stop_contact: u.stop_contact,
+        };
     }
     let hull_accel_mps2 = total_n * p.inv_hull_mass_per_kg - p.gravity_mps2;
     let pitch_accel_radps2 = moment_nm * p.inv_pitch_inertia_per_kgm2;
@@ -323,29 +337,9 @@ pub fn in_plane_derivative<R: Real>(
     dx.hull_v_mps = hull_accel_mps2;
     dx.pitch_rad = x.pitch_rate_radps;
     dx.pitch_rate_radps = pitch_accel_radps2;
-    let station = unit.map(
-        |(
-            travel_m,
-            travel_rate_mps,
-            contact_force_n,
-            damper_n,
-            damper_dp_pa,
-            gas_pressure_pa,
-            a,
-            stop_contact,
-        )| {
-            StationOutputs {
-                hull_accel_mps2: hull_accel_mps2 + a * pitch_accel_radps2,
-                travel_m,
-                travel_rate_mps,
-                contact_force_n,
-                damper_n,
-                damper_dp_pa,
-                gas_pressure_pa,
-                stop_contact,
-            }
-        },
-    );
+    for s in station.iter_mut() {
+        s.hull_accel_mps2 = hull_accel_mps2 + s.hull_accel_mps2 * pitch_accel_radps2;
+    }
     (
         dx,
         InPlaneOutputs {
@@ -360,17 +354,22 @@ pub fn in_plane_derivative<R: Real>(
 /// x + h k, component-wise.
 #[inline(always)]
 pub fn in_plane_axpy<R: Real>(x: &InPlaneState<R>, h: R, k: &InPlaneState<R>) -> InPlaneState<R> {
-    let arr = |a: &[R; MAX_STATIONS], b: &[R; MAX_STATIONS]| -> [R; MAX_STATIONS] {
-        std::array::from_fn(|i| a[i] + h * b[i])
-    };
+    let mut wheel_z_m = [R::ZERO; MAX_STATIONS];
+    let mut wheel_v_mps = [R::ZERO; MAX_STATIONS];
+    let mut valve_opening = [R::ZERO; MAX_STATIONS];
+    for i in 0..MAX_STATIONS {
+        wheel_z_m[i] = x.wheel_z_m[i] + h * k.wheel_z_m[i];
+        wheel_v_mps[i] = x.wheel_v_mps[i] + h * k.wheel_v_mps[i];
+        valve_opening[i] = x.valve_opening[i] + h * k.valve_opening[i];
+    }
     InPlaneState {
         hull_z_m: x.hull_z_m + h * k.hull_z_m,
         hull_v_mps: x.hull_v_mps + h * k.hull_v_mps,
         pitch_rad: x.pitch_rad + h * k.pitch_rad,
         pitch_rate_radps: x.pitch_rate_radps + h * k.pitch_rate_radps,
-        wheel_z_m: arr(&x.wheel_z_m, &k.wheel_z_m),
-        wheel_v_mps: arr(&x.wheel_v_mps, &k.wheel_v_mps),
-        valve_opening: arr(&x.valve_opening, &k.valve_opening),
+        wheel_z_m,
+        wheel_v_mps,
+        valve_opening,
     }
 }
 
@@ -381,55 +380,79 @@ fn in_plane_rk4_combine<R: Real>(
     dt_s: R,
     k: [&InPlaneState<R>; 4],
 ) -> InPlaneState<R> {
+    use crate::model::quarter_car::rk4_sum;
     let sixth = dt_s / R::from_f64(6.0);
-    let c = |f: &dyn Fn(&InPlaneState<R>) -> R| {
-        crate::model::quarter_car::rk4_sum(f(k[0]), f(k[1]), f(k[2]), f(k[3]))
-    };
-    let arr = |x0: &[R; MAX_STATIONS],
-               f: &dyn Fn(&InPlaneState<R>) -> &[R; MAX_STATIONS]|
-     -> [R; MAX_STATIONS] {
-        std::array::from_fn(|i| {
-            x0[i]
-                + sixth
-                    * crate::model::quarter_car::rk4_sum(
-                        f(k[0])[i],
-                        f(k[1])[i],
-                        f(k[2])[i],
-                        f(k[3])[i],
-                    )
-        })
-    };
+    let [k1, k2, k3, k4] = k;
+    let mut wheel_z_m = [R::ZERO; MAX_STATIONS];
+    let mut wheel_v_mps = [R::ZERO; MAX_STATIONS];
+    let mut valve_opening = [R::ZERO; MAX_STATIONS];
+    for i in 0..MAX_STATIONS {
+        wheel_z_m[i] = x.wheel_z_m[i]
+            + sixth
+                * rk4_sum(
+                    k1.wheel_z_m[i],
+                    k2.wheel_z_m[i],
+                    k3.wheel_z_m[i],
+                    k4.wheel_z_m[i],
+                );
+        wheel_v_mps[i] = x.wheel_v_mps[i]
+            + sixth
+                * rk4_sum(
+                    k1.wheel_v_mps[i],
+                    k2.wheel_v_mps[i],
+                    k3.wheel_v_mps[i],
+                    k4.wheel_v_mps[i],
+                );
+        valve_opening[i] = x.valve_opening[i]
+            + sixth
+                * rk4_sum(
+                    k1.valve_opening[i],
+                    k2.valve_opening[i],
+                    k3.valve_opening[i],
+                    k4.valve_opening[i],
+                );
+    }
     InPlaneState {
-        hull_z_m: x.hull_z_m + sixth * c(&|s| s.hull_z_m),
-        hull_v_mps: x.hull_v_mps + sixth * c(&|s| s.hull_v_mps),
-        pitch_rad: x.pitch_rad + sixth * c(&|s| s.pitch_rad),
-        pitch_rate_radps: x.pitch_rate_radps + sixth * c(&|s| s.pitch_rate_radps),
-        wheel_z_m: arr(&x.wheel_z_m, &|s| &s.wheel_z_m),
-        wheel_v_mps: arr(&x.wheel_v_mps, &|s| &s.wheel_v_mps),
-        valve_opening: arr(&x.valve_opening, &|s| &s.valve_opening),
+        hull_z_m: x.hull_z_m + sixth * rk4_sum(k1.hull_z_m, k2.hull_z_m, k3.hull_z_m, k4.hull_z_m),
+        hull_v_mps: x.hull_v_mps
+            + sixth * rk4_sum(k1.hull_v_mps, k2.hull_v_mps, k3.hull_v_mps, k4.hull_v_mps),
+        pitch_rad: x.pitch_rad
+            + sixth * rk4_sum(k1.pitch_rad, k2.pitch_rad, k3.pitch_rad, k4.pitch_rad),
+        pitch_rate_radps: x.pitch_rate_radps
+            + sixth
+                * rk4_sum(
+                    k1.pitch_rate_radps,
+                    k2.pitch_rate_radps,
+                    k3.pitch_rate_radps,
+                    k4.pitch_rate_radps,
+                ),
+        wheel_z_m,
+        wheel_v_mps,
+        valve_opening,
     }
 }
 
-/// Classical RK4 over one step from t_k = k dt; returns the new state and the outputs at the
-/// step's start.
+/// Classical RK4 over one step from t_k = k dt, given the station roads at t_k; returns the new
+/// state, the outputs at the step's start (the k1 evaluation) and the station roads at t_k+1,
+/// which are the next step's start (the quarter-car's order).
 #[inline(always)]
 pub fn in_plane_rk4_step<R: Real>(
     p: &InPlaneParams<R>,
     x: &InPlaneState<R>,
     road: &impl RoadInput<R>,
+    roads_start: &[(R, R); MAX_STATIONS],
     step: u32,
     dt_s: R,
     valve_cmd: &[R; MAX_STATIONS],
-) -> (InPlaneState<R>, InPlaneOutputs<R>) {
+) -> (InPlaneState<R>, InPlaneOutputs<R>, [(R, R); MAX_STATIONS]) {
     let half = R::from_f64(0.5);
-    let r0 = station_roads(p, road, R::from_f64(step as f64) * dt_s);
     let rh = station_roads(p, road, (R::from_f64(step as f64) + half) * dt_s);
-    let r1 = station_roads(p, road, R::from_f64(step as f64 + 1.0) * dt_s);
-    let (k1, out) = in_plane_derivative(p, x, &r0, valve_cmd);
+    let r1 = station_roads_at_step(p, road, step + 1, dt_s);
+    let (k1, out) = in_plane_derivative(p, x, roads_start, valve_cmd);
     let (k2, _) = in_plane_derivative(p, &in_plane_axpy(x, half * dt_s, &k1), &rh, valve_cmd);
     let (k3, _) = in_plane_derivative(p, &in_plane_axpy(x, half * dt_s, &k2), &rh, valve_cmd);
     let (k4, _) = in_plane_derivative(p, &in_plane_axpy(x, dt_s, &k3), &r1, valve_cmd);
-    (in_plane_rk4_combine(x, dt_s, [&k1, &k2, &k3, &k4]), out)
+    (in_plane_rk4_combine(x, dt_s, [&k1, &k2, &k3, &k4]), out, r1)
 }
 
 crate::shared_struct! {
@@ -504,6 +527,26 @@ pub struct SeatMetrics {
     pub pitch_accel_peak_radps2: f64,
 }
 
+/// Pitch columns of in-plane runs, in output order ([`SeatMetrics::pitch`]).
+pub const PITCH_METRICS: [&str; 4] = [
+    "pitch_rate_rms_radps",
+    "pitch_rate_peak_radps",
+    "pitch_accel_rms_radps2",
+    "pitch_accel_peak_radps2",
+];
+
+impl SeatMetrics {
+    /// The pitch figures in the order of [`PITCH_METRICS`].
+    pub fn pitch(&self) -> [f64; 4] {
+        [
+            self.pitch_rate_rms_radps,
+            self.pitch_rate_peak_radps,
+            self.pitch_accel_rms_radps2,
+            self.pitch_accel_peak_radps2,
+        ]
+    }
+}
+
 crate::shared_struct! {
     /// Everything an in-plane run carries between steps.
     #[repr(C)]
@@ -526,8 +569,6 @@ crate::shared_struct! {
 pub struct InPlaneMetrics {
     pub seat: SeatMetrics,
     pub comfort: ComfortMetrics,
-    /// The seat's 1/3-octave rms (when the study asks for bands).
-    pub bands: Option<BandMetrics>,
     pub stations: Vec<Metrics>,
 }
 
@@ -559,17 +600,22 @@ fn in_plane_select<R: Real>(
     a: &InPlaneState<R>,
     b: &InPlaneState<R>,
 ) -> InPlaneState<R> {
-    let arr = |a: &[R; MAX_STATIONS], b: &[R; MAX_STATIONS]| -> [R; MAX_STATIONS] {
-        std::array::from_fn(|i| R::select(m, a[i], b[i]))
-    };
+    let mut wheel_z_m = [R::ZERO; MAX_STATIONS];
+    let mut wheel_v_mps = [R::ZERO; MAX_STATIONS];
+    let mut valve_opening = [R::ZERO; MAX_STATIONS];
+    for i in 0..MAX_STATIONS {
+        wheel_z_m[i] = R::select(m, a.wheel_z_m[i], b.wheel_z_m[i]);
+        wheel_v_mps[i] = R::select(m, a.wheel_v_mps[i], b.wheel_v_mps[i]);
+        valve_opening[i] = R::select(m, a.valve_opening[i], b.valve_opening[i]);
+    }
     InPlaneState {
         hull_z_m: R::select(m, a.hull_z_m, b.hull_z_m),
         hull_v_mps: R::select(m, a.hull_v_mps, b.hull_v_mps),
         pitch_rad: R::select(m, a.pitch_rad, b.pitch_rad),
         pitch_rate_radps: R::select(m, a.pitch_rate_radps, b.pitch_rate_radps),
-        wheel_z_m: arr(&a.wheel_z_m, &b.wheel_z_m),
-        wheel_v_mps: arr(&a.wheel_v_mps, &b.wheel_v_mps),
-        valve_opening: arr(&a.valve_opening, &b.valve_opening),
+        wheel_z_m,
+        wheel_v_mps,
+        valve_opening,
     }
 }
 
@@ -593,6 +639,7 @@ pub fn in_plane_advance<R: Real>(
     mut observe: impl FnMut(u32, &InPlaneState<R>, &InPlaneOutputs<R>),
 ) {
     let n = p.stations as usize;
+    let mut roads_start = station_roads_at_step(p, road, steps.start, dt_s);
     for step in steps {
         let active = step_end.above(step) & !run.diverged.nonzero();
         if !active.any() {
@@ -620,7 +667,9 @@ pub fn in_plane_advance<R: Real>(
                 x_step.valve_opening[i] = *cmd_i;
             }
         }
-        let (next, out) = in_plane_rk4_step(p, &x_step, road, step, dt_s, &cmd);
+        let (next, out, roads_end) =
+            in_plane_rk4_step(p, &x_step, road, &roads_start, step, dt_s, &cmd);
+        roads_start = roads_end;
         observe(step, &x_step, &out);
         let sampled = active & !metrics_from_step.above(step);
         let aw = run
@@ -688,7 +737,6 @@ pub fn in_plane_finish<R: Real>(
         InPlaneMetrics {
             seat: run.seat.finish(lane),
             comfort: run.comfort.finish(&p.comfort, lane),
-            bands: None,
             stations,
         },
     )
@@ -835,9 +883,22 @@ fn jacobi_eigen(mut a: Vec<Vec<f64>>) -> (Vec<f64>, Vec<Vec<f64>>) {
     ((0..n).map(|i| a[i][i]).collect(), v)
 }
 
+/// The station metrics of the output, as (index into [`Metrics::floats`], column name): a
+/// station's hull acceleration rms, then every metric after the two seat accelerations.
+fn station_float_columns() -> impl Iterator<Item = (usize, String)> {
+    std::iter::once((0, "station_accel_rms_mps2".to_string())).chain(
+        FLOAT_METRICS
+            .iter()
+            .enumerate()
+            .skip(2)
+            .map(|(k, name)| (k, format!("{name}_per_station"))),
+    )
+}
+
 impl InPlaneMetrics {
     /// The run's row: the seat's accelerations, and for every station metric the largest over
-    /// the stations (the station closest to its limit decides).
+    /// the stations (the station closest to its limit decides). The seat bands are the
+    /// caller's.
     pub fn summary(&self) -> Metrics {
         let max = |f: &dyn Fn(&Metrics) -> f64| {
             self.stations
@@ -869,9 +930,26 @@ impl InPlaneMetrics {
             valve_open_fraction: max(&|m| m.valve_open_fraction),
             samples: self.stations.first().map_or(0, |m| m.samples),
             comfort: self.comfort,
-            bands: self.bands,
+            bands: None,
             boundary: None,
         }
+    }
+
+    /// The values of [`InPlane`]'s detail columns: the pitch figures, each station metric as a
+    /// list over the stations (front first), and the stations' stop contacts.
+    pub fn detail(&self) -> Vec<DetailValue> {
+        let per_station = |k: usize| {
+            DetailValue::FloatPerUnit(self.stations.iter().map(|m| m.floats()[k]).collect())
+        };
+        self.seat
+            .pitch()
+            .map(DetailValue::Float)
+            .into_iter()
+            .chain(station_float_columns().map(|(k, _)| per_station(k)))
+            .chain(std::iter::once(DetailValue::CountPerUnit(
+                self.stations.iter().map(|m| m.stop_contacts).collect(),
+            )))
+            .collect()
     }
 }
 
@@ -906,6 +984,10 @@ impl VehicleModel for InPlane {
         ("in_plane.wgsl", include_str!("in_plane.wgsl")),
     ];
     const WGSL_ADVANCE: &'static str = "in_plane_advance";
+    const FIXED_KEYS: &'static [(&'static str, &'static str)] = &[(
+        "in_plane.track_contact_length_m",
+        "the track-bridged profiles are shared by every design; expected it set once in [in_plane], not varied",
+    )];
     crate::vehicle_model_structs!(InPlaneParams, InPlaneRunState);
 
     fn prepare<R: Scalar>(m: &Model) -> Result<InPlaneParams<R>, NoEquilibrium> {
@@ -943,7 +1025,7 @@ impl VehicleModel for InPlane {
         Finished {
             end,
             metrics: m.summary(),
-            in_plane: Some(Box::new(m)),
+            detail: Some(Box::new(m.detail())),
         }
     }
     fn progress(run: &InPlaneRunState<f32>) -> (u32, bool) {
@@ -954,5 +1036,30 @@ impl VehicleModel for InPlane {
     }
     fn bridge_m(m: &Model) -> Option<f64> {
         Some(m.in_plane.track_contact_length_m)
+    }
+    /// The unit linearised carries a station's share of the hull, from the in-plane static
+    /// solve: m_s = F_u,1 / (2 g).
+    fn linearise(m: &Model) -> Result<Linearised, NoEquilibrium> {
+        let st = in_plane_static(m)?;
+        let mut unit = m.clone();
+        unit.vehicle.sprung_mass_kg = st.station_force_n[0] / UNITS_PER_STATION / G_MPS2;
+        linearise(&unit)
+    }
+    /// The pitch figures ([`PITCH_METRICS`]), each station metric as a list over the stations,
+    /// then the stations' stop contacts ([`InPlaneMetrics::detail`]).
+    fn detail_columns(m: &Model) -> Vec<DetailColumn> {
+        let n = m.in_plane.station_positions_m.len();
+        let column = |name: String, kind| DetailColumn { name, kind };
+        PITCH_METRICS
+            .iter()
+            .map(|name| column(name.to_string(), DetailKind::Float))
+            .chain(
+                station_float_columns().map(|(_, name)| column(name, DetailKind::FloatPerUnit(n))),
+            )
+            .chain(std::iter::once(column(
+                "stop_contacts_per_station".into(),
+                DetailKind::CountPerUnit(n),
+            )))
+            .collect()
     }
 }

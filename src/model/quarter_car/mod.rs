@@ -7,12 +7,13 @@
 use crate::metrics::bands::{NoBands, SeatSpectrum};
 use crate::metrics::comfort::{ComfortFilters, ComfortState};
 use crate::metrics::{Accumulator, Metrics, Sample};
+use crate::model::characteristics::{linearise, Linearised};
 use crate::model::control::{
     control_update, initial_valve_opening, valve_is_state, ControlParams, ControllerState,
 };
 use crate::model::hsu::{kinematics, spring_force_n, unit_force, HsuParams};
 pub use crate::model::road::{LaneRoads, Road, RoadInput};
-use crate::model::{Finished, VehicleModel};
+use crate::model::{DetailColumn, Finished, VehicleModel};
 pub use crate::model::{NoEquilibrium, RunEnd};
 use crate::real::{Count, Mask, Real, Scalar};
 use crate::study::spec::{Model, G_MPS2};
@@ -508,6 +509,7 @@ impl VehicleModel for QuarterCar {
     const WGSL: &'static [(&'static str, &'static str)] =
         &[("quarter_car.wgsl", include_str!("quarter_car.wgsl"))];
     const WGSL_ADVANCE: &'static str = "quarter_car_advance";
+    const FIXED_KEYS: &'static [(&'static str, &'static str)] = &[];
     crate::vehicle_model_structs!(QuarterCarParams, RunState);
 
     fn prepare<R: Scalar>(m: &Model) -> Result<QuarterCarParams<R>, NoEquilibrium> {
@@ -545,7 +547,7 @@ impl VehicleModel for QuarterCar {
         Finished {
             end,
             metrics,
-            in_plane: None,
+            detail: None,
         }
     }
     fn progress(run: &RunState<f32>) -> (u32, bool) {
@@ -556,5 +558,12 @@ impl VehicleModel for QuarterCar {
     }
     fn bridge_m(_: &Model) -> Option<f64> {
         None
+    }
+    fn linearise(m: &Model) -> Result<Linearised, NoEquilibrium> {
+        linearise(m)
+    }
+    /// One unit: its row's metrics are the whole result.
+    fn detail_columns(_: &Model) -> Vec<DetailColumn> {
+        Vec::new()
     }
 }
