@@ -1089,6 +1089,7 @@ fn axis_cases(out: &mut Vec<Case>) {
         ("limits/string", format!("{HEADER}{terrain}\n[limits]\nmax_designs = \"many\"\n"), vec!["max_designs"]),
         ("limits/unknown-key", format!("{HEADER}{terrain}\n[limits]\nmax_patience = 3\n"), vec!["max_patience"]),
         ("limits/steps-per-run-over-engine", format!("{HEADER}{terrain}\n[limits]\nmax_steps_per_run = 18446744073709551615\n"), vec!["max_steps_per_run"]),
+        ("limits/terrain-samples-over-engine", format!("{HEADER}{terrain}\n[limits]\nmax_terrain_samples = 2147483648\n"), vec!["max_terrain_samples"]),
         ("limits/exceeded", format!("{HEADER}{terrain}\n[limits]\nmax_runs = 3\n\n[sweep]\nspeed_kmh = [10, 20, 30, 40]\n"), vec!["max_runs"]),
         ("exposure/unknown-key", format!("{HEADER}{terrain}\n[exposure]\nband = true\n"), vec!["exposure.band"]),
         ("exposure/bands-string", format!("{HEADER}{terrain}\n[exposure]\nbands = \"yes\"\n"), vec!["exposure.bands"]),

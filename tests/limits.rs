@@ -240,6 +240,11 @@ fn limits_table_admits_what_the_user_means_and_is_checked() {
             "max_steps_per_run = 5000000000",
             "limits.max_steps_per_run",
         ),
+        (
+            "samples.toml",
+            "max_terrain_samples = 2147483648",
+            "limits.max_terrain_samples",
+        ),
     ] {
         refused(d, name, &format!("{paper}\n[limits]\n{table}\n"), key);
     }

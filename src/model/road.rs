@@ -53,6 +53,8 @@ pub struct LaneRoads<'a, const N: usize> {
     pub speed_mps: F32xN<N>,
     /// Index of each profile's last sample, as f32.
     pub last: F32xN<N>,
+    /// Index of each profile's last interval's first sample (the last sample's index − 1).
+    pub last_interval: [u32; N],
     /// Each profile's last sample, m: the road beyond the profile's end.
     pub z_last_m: F32xN<N>,
 }
@@ -64,6 +66,7 @@ impl<'a, const N: usize> LaneRoads<'a, N> {
             cells_per_m: F32xN(roads.map(|r| r.cells_per_m)),
             speed_mps: F32xN(roads.map(|r| r.speed_mps)),
             last: F32xN(roads.map(|r| (r.z_m.len() - 1) as f32)),
+            last_interval: roads.map(|r| profile_index(r.z_m.len() - 2)),
             z_last_m: F32xN(roads.map(|r| r.z_m[r.z_m.len() - 1])),
         }
     }
@@ -74,11 +77,23 @@ impl<const N: usize> RoadInput<F32xN<N>> for LaneRoads<'_, N> {
     fn terrain(&self, x_m: F32xN<N>) -> (F32xN<N>, F32xN<N>) {
         let cell = (x_m * self.cells_per_m).max(F32xN::ZERO);
         let beyond = cell.ge(self.last);
-        let (mut z0, mut z1, mut base) = (F32xN::ZERO, F32xN::ZERO, F32xN::ZERO);
+        // The interval's index, trunc(cell) capped at the last interval, and that index as f32:
+        // the scalar lookup's `(cell as usize).min(last − 1)` and `i as f32`, computed as i32 so
+        // that the conversions stay vector instructions (cell is capped at `last` first, which
+        // keeps it in i32's range: `[limits] max_terrain_samples` is below 2^31). Only the two loads per
+        // lane are lane by lane.
+        let capped = cell.min(self.last);
+        let mut k = [0u32; N];
+        let mut base = F32xN::ZERO;
+        for i in 0..N {
+            k[i] = (capped.0[i] as i32 as u32).min(self.last_interval[i]);
+            base.0[i] = k[i] as i32 as f32;
+        }
+        let (mut z0, mut z1) = (F32xN::ZERO, F32xN::ZERO);
         for i in 0..N {
             let z = self.z_m[i];
-            let k = (cell.0[i] as usize).min(z.len() - 2);
-            (z0.0[i], z1.0[i], base.0[i]) = (z[k], z[k + 1], k as f32);
+            let k = k[i] as usize;
+            (z0.0[i], z1.0[i]) = (z[k], z[k + 1]);
         }
         let frac = (cell - base).min(F32xN::ONE);
         let slope = (z1 - z0) * self.cells_per_m;
@@ -90,4 +105,10 @@ impl<const N: usize> RoadInput<F32xN<N>> for LaneRoads<'_, N> {
     fn speed_mps(&self) -> F32xN<N> {
         self.speed_mps
     }
+}
+
+/// A sample index as u32: the plan holds a profile to `[limits] max_terrain_samples`, at most
+/// 2^31 − 1.
+fn profile_index(i: usize) -> u32 {
+    u32::try_from(i).expect("profiles hold fewer than 2^32 samples")
 }

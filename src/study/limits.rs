@@ -69,16 +69,17 @@ impl Limits {
         if let Some((k, _)) = all.iter().find(|(_, v)| *v == 0) {
             return Err(format!("key `limits.{k}`: expected at least 1, got 0"));
         }
-        // The engines count steps, designs and terrain cases in 32 bits.
-        for (k, v) in [
-            ("max_steps_per_run", self.max_steps_per_run),
-            ("max_designs", self.max_designs),
-            ("max_terrains", self.max_terrains),
+        // The engines count steps, designs and terrain cases in 32 bits, and index a profile's
+        // samples as 32-bit signed integers (the CPU lanes' vector conversion).
+        for (k, v, max, why) in [
+            ("max_steps_per_run", self.max_steps_per_run, u32::MAX as u64, "count"),
+            ("max_designs", self.max_designs, u32::MAX as u64, "count"),
+            ("max_terrains", self.max_terrains, u32::MAX as u64, "count"),
+            ("max_terrain_samples", self.max_terrain_samples, i32::MAX as u64, "index samples"),
         ] {
-            if v > u32::MAX as u64 {
+            if v > max {
                 return Err(format!(
-                    "key `limits.{k}`: expected at most {} (the engines count in 32 bits), got {v}",
-                    u32::MAX
+                    "key `limits.{k}`: expected at most {max} (the engines {why} in 32 bits), got {v}"
                 ));
             }
         }
