@@ -72,10 +72,20 @@ impl Limits {
         // The engines count steps, designs and terrain cases in 32 bits, and index a profile's
         // samples as 32-bit signed integers (the CPU lanes' vector conversion).
         for (k, v, max, why) in [
-            ("max_steps_per_run", self.max_steps_per_run, u32::MAX as u64, "count"),
+            (
+                "max_steps_per_run",
+                self.max_steps_per_run,
+                u32::MAX as u64,
+                "count",
+            ),
             ("max_designs", self.max_designs, u32::MAX as u64, "count"),
             ("max_terrains", self.max_terrains, u32::MAX as u64, "count"),
-            ("max_terrain_samples", self.max_terrain_samples, i32::MAX as u64, "index samples"),
+            (
+                "max_terrain_samples",
+                self.max_terrain_samples,
+                i32::MAX as u64,
+                "index samples",
+            ),
         ] {
             if v > max {
                 return Err(format!(
