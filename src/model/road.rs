@@ -85,9 +85,9 @@ impl<const N: usize> RoadInput<F32xN<N>> for LaneRoads<'_, N> {
         let capped = cell.min(self.last);
         let mut k = [0u32; N];
         let mut base = F32xN::ZERO;
-        for i in 0..N {
-            k[i] = (capped.0[i] as i32 as u32).min(self.last_interval[i]);
-            base.0[i] = k[i] as i32 as f32;
+        for (i, k) in k.iter_mut().enumerate() {
+            *k = (capped.0[i] as i32 as u32).min(self.last_interval[i]);
+            base.0[i] = *k as i32 as f32;
         }
         let (mut z0, mut z1) = (F32xN::ZERO, F32xN::ZERO);
         for i in 0..N {
