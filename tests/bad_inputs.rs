@@ -1022,6 +1022,7 @@ fn axis_cases(out: &mut Vec<Case>) {
         ("variant/table-value", variant("name = \"a\"\n\"control.pid\" = 1"), vec!["control.pid"]),
         ("variant/array-for-number", variant("name = \"a\"\n\"control.csky_ns_per_m\" = [1, 2]"), vec!["control.csky_ns_per_m"]),
         ("variant/in-plane-track-length", format!("[study]\nname = \"x\"\nmodel = \"in-plane\"\n\n{terrain}\n[[variant]]\nname = \"a\"\n\"in_plane.track_contact_length_m\" = 0.1\n"), vec!["in_plane.track_contact_length_m"]),
+        ("sample/in-plane-track-length", format!("[study]\nname = \"x\"\nmodel = \"in-plane\"\n\n{terrain}\n[sample]\nmethod = \"random\"\ncount = 4\n[sample.factors]\n\"in_plane.track_contact_length_m\" = {{ distribution = \"uniform\", min = 0.1, max = 0.2 }}\n"), vec!["in_plane.track_contact_length_m"]),
     ]);
     let sample = |body: &str| format!("{HEADER}{terrain}\n[sample]\n{body}\n");
     let uniform = "[sample.factors]\n\"control.csky_ns_per_m\" = { distribution = \"uniform\", min = 0, max = 1 }";

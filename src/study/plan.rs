@@ -662,6 +662,10 @@ impl Plan {
                 || variant_overrides
                     .iter()
                     .any(|ov| ov.iter().any(|(k, _)| k == fixed))
+                || study
+                    .sample
+                    .as_ref()
+                    .is_some_and(|s| s.factors.iter().any(|f| f.path == fixed))
             {
                 return Err(bad(format!("key `{fixed}`: {why}")));
             }
