@@ -419,3 +419,130 @@ pub fn spectrum_chart(
     }
     Ok(svg)
 }
+
+/// One bar of a bar chart: its value and its interval (NaN ends: none drawn).
+#[derive(Clone, Copy, Debug)]
+pub struct Bar {
+    pub value: f64,
+    pub low: f64,
+    pub high: f64,
+}
+
+/// One panel of a horizontal bar chart: a row per label (top first), and in each row one bar
+/// per series (S1 and ST of a factor), each with its interval as a whisker.
+pub struct BarPanel<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub labels: &'a [String],
+    /// Each series' name and its bar in every row.
+    pub series: &'a [(&'a str, Vec<Bar>)],
+}
+
+/// Horizontal bar charts with interval whiskers, one panel per entry stacked: SVG.
+pub fn bar_chart(title: &str, panels: &[BarPanel]) -> Result<String> {
+    let mut svg = String::new();
+    let fail = |e: String| Error::Run(format!("drawing the plot `{title}`: {e}"));
+    let rows: usize = panels.iter().map(|p| p.labels.len().max(1)).sum();
+    let height = 40 + panels.len() as u32 * 90 + rows as u32 * 44;
+    {
+        let root = SVGBackend::with_string(&mut svg, (960, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
+        let titled = root
+            .titled(title, ("sans-serif", 22))
+            .map_err(|e| fail(e.to_string()))?;
+        let sizes: Vec<u32> = panels
+            .iter()
+            .map(|p| 90 + p.labels.len().max(1) as u32 * 44)
+            .collect();
+        let mut rest = titled;
+        for (panel, &size) in panels.iter().zip(&sizes) {
+            let (area, below) = rest.split_vertically(size);
+            draw_bar_panel(&root, &area, panel).map_err(fail)?;
+            rest = below;
+        }
+        root.present().map_err(|e| fail(e.to_string()))?;
+    }
+    Ok(svg)
+}
+
+/// One panel: bars from 0 along x, rows along y (the first label on top), labels drawn left of
+/// the rows on `root` at the rows' pixel positions.
+fn draw_bar_panel(
+    root: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    panel: &BarPanel,
+) -> std::result::Result<(), String> {
+    let n = panel.labels.len();
+    let ends = panel.series.iter().flat_map(|(_, bars)| {
+        bars.iter()
+            .flat_map(|b| [b.value, b.low, b.high])
+            .filter(|v| v.is_finite())
+    });
+    let (lo, hi) = ends.fold((0.0f64, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let x = axis_range(lo, hi.max(lo + 1e-12), 0.05);
+    let frame = Frame {
+        caption: Some(panel.title),
+        margin: 10,
+        x_label_area: 40,
+        y_label_area: 260,
+    };
+    let mut chart = chart_on(area, &frame, x, -0.5..n.max(1) as f64 - 0.5)?;
+    chart
+        .configure_mesh()
+        .x_desc(panel.x_label)
+        .y_labels(0)
+        .disable_y_mesh()
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let m = panel.series.len().max(1) as f64;
+    let height = 0.8 / m;
+    // Row r's centre: the first label on top.
+    let row_y = |r: usize| (n - 1 - r) as f64;
+    for (s, (name, bars)) in panel.series.iter().enumerate() {
+        let colour = PALETTE[s % PALETTE.len()];
+        let top = |r: usize| row_y(r) + 0.4 - s as f64 * height;
+        chart
+            .draw_series(bars.iter().enumerate().filter(|(_, b)| b.value.is_finite()).map(
+                |(r, b)| {
+                    Rectangle::new(
+                        [(0.0, top(r)), (b.value, top(r) - height)],
+                        colour.mix(0.8).filled(),
+                    )
+                },
+            ))
+            .map_err(|e| e.to_string())?
+            .label(*name)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], colour.filled()));
+        let whiskers = bars.iter().enumerate().filter(|(_, b)| b.low.is_finite() && b.high.is_finite());
+        for (r, b) in whiskers {
+            let y = top(r) - height / 2.0;
+            let cap = height / 4.0;
+            let lines = [
+                vec![(b.low, y), (b.high, y)],
+                vec![(b.low, y - cap), (b.low, y + cap)],
+                vec![(b.high, y - cap), (b.high, y + cap)],
+            ];
+            chart
+                .draw_series(lines.into_iter().map(|l| PathElement::new(l, BLACK.stroke_width(1))))
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    let x_left = chart.x_range().start;
+    let style = ("sans-serif", 14)
+        .into_font()
+        .color(&BLACK)
+        .pos(plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Right,
+            plotters::style::text_anchor::VPos::Center,
+        ));
+    for (r, label) in panel.labels.iter().enumerate() {
+        let (px, py) = chart.backend_coord(&(x_left, row_y(r)));
+        root.draw(&Text::new(label.clone(), (px - 8, py), style.clone()))
+            .map_err(|e| e.to_string())?;
+    }
+    if panel.series.len() > 1 {
+        draw_legend(&mut chart)?;
+    }
+    Ok(())
+}

@@ -3,4 +3,5 @@
 pub mod filter;
 pub mod pareto;
 pub mod ride_limit;
+pub mod sensitivity;
 pub mod summary;

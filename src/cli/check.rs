@@ -33,12 +33,35 @@ pub fn check(study_path: &Path, precision: Precision, threads: Option<usize>) ->
     println!("model      {model}, seed {}", info.seed);
     if let Some(spec) = &plan.study.sample {
         let points = plan.design_axes.last().map_or(0, |a| a.values.len());
-        println!("sample     {points} points by {}", spec.method.as_str());
-        if spec.method == hydrogas::study::sample::Method::Sobol && !points.is_power_of_two() {
+        use hydrogas::study::sample::Method;
+        let k = spec.factors.len();
+        let how = match spec.method {
+            Method::Saltelli => format!(
+                " (N = {} rows of A, B and {} A_B^i{} matrices)",
+                spec.count,
+                k,
+                if spec.second_order { " and B_A^i" } else { "" }
+            ),
+            Method::Morris => format!(
+                " ({} trajectories of {} points on a {}-level grid)",
+                spec.count,
+                k + 1,
+                spec.levels
+            ),
+            _ => String::new(),
+        };
+        println!("sample     {points} points by {}{how}", spec.method.as_str());
+        // Sobol' points (Saltelli's rows too) fill every dyadic stratum at powers of two.
+        let base = match spec.method {
+            Method::Sobol => Some(points),
+            Method::Saltelli => Some(spec.count),
+            _ => None,
+        };
+        if let Some(n) = base.filter(|n| !n.is_power_of_two()) {
             println!(
-                "warning    a Sobol' sample is balanced in every stratum only at a power of two points; {points} is not (take {} or {})",
-                points.next_power_of_two() / 2,
-                points.next_power_of_two()
+                "warning    a Sobol' sequence is balanced in every stratum only at a power of two points; {n} is not (take {} or {})",
+                n.next_power_of_two() / 2,
+                n.next_power_of_two()
             );
         }
     }

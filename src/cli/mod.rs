@@ -11,6 +11,7 @@ mod quiet;
 mod report;
 mod ride_limit;
 mod run;
+mod sensitivity;
 mod summarize;
 mod terrain;
 mod trace;
@@ -18,7 +19,6 @@ mod trace;
 use clap::{Parser, Subcommand};
 use hydrogas::engine::Precision;
 use hydrogas::error::Result;
-use hydrogas::run::Backend;
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
@@ -37,42 +37,35 @@ enum Command {
     /// Run a study and write one row per run to an Arrow IPC or Parquet file or dataset.
     Run {
         study: PathBuf,
-        /// Output file (Arrow IPC, or Parquet for `.parquet`), or a dataset directory `DIR/`.
-        #[arg(short, long)]
-        output: PathBuf,
-        #[arg(long, value_enum, default_value_t = Backend::Auto)]
-        backend: Backend,
-        #[arg(long, value_enum, default_value_t = Precision::F32)]
-        precision: Precision,
-        /// Worker threads (default: all cores; at most four per core).
+        #[command(flatten)]
+        run: run::RunArgs,
+    },
+    /// Global sensitivity of metrics to the study's `[sample.factors]`: runs the Saltelli
+    /// (`sample.method = "saltelli"`) or Morris (`"morris"`) design as an ordinary result file
+    /// or dataset, then Sobol' first-order, total (and second-order) indices or Morris' μ*, μ
+    /// and σ, with bootstrap intervals, of each metric's robust statistic per design.
+    Sensitivity {
+        study: PathBuf,
+        #[command(flatten)]
+        run: run::RunArgs,
+        /// A metric to analyse (repeat for each).
+        #[arg(long = "metric", required = true)]
+        metrics: Vec<String>,
+        /// Each design's value: this statistic of the metric over its terrain cases and speeds.
+        #[arg(long, value_enum, default_value_t = pareto::Robust::Mean)]
+        robust: pareto::Robust,
+        /// Bootstrap resamples for the intervals.
+        #[arg(long, default_value_t = 1000)]
+        bootstrap: usize,
+        /// Confidence level of the intervals.
+        #[arg(long, default_value_t = 0.95)]
+        confidence: f64,
+        /// Output file of the indices (Arrow IPC, or Parquet for `.parquet`).
         #[arg(long)]
-        threads: Option<usize>,
-        /// Runs per engine batch (default: on the CPU up to 4096 runs and 10^8 run-steps, on a GPU
-        /// up to 262144 runs; at most 2^20).
+        indices: PathBuf,
+        /// Also draw the indices as bars with their intervals to this SVG file.
         #[arg(long)]
-        batch_runs: Option<u64>,
-        /// No summary on stderr.
-        #[arg(long, short)]
-        quiet: bool,
-        /// Runs per part of a dataset directory (`-o DIR/`).
-        #[arg(long)]
-        part_runs: Option<u64>,
-        /// This process's shard of the dataset, K/N (default: from SLURM_ARRAY_TASK_ID,
-        /// JOB_COMPLETION_INDEX with --shards, AWS_BATCH_JOB_ARRAY_INDEX, else 0/1).
-        #[arg(long)]
-        shard: Option<String>,
-        /// Number of shards of a Kubernetes Indexed Job (with JOB_COMPLETION_INDEX).
-        #[arg(long)]
-        shards: Option<u64>,
-        /// Keep the dataset's whole parts and write the missing or damaged ones.
-        #[arg(long)]
-        resume: bool,
-        /// When stderr is not a terminal, a progress line at most every this many seconds.
-        #[arg(long, default_value_t = 10.0)]
-        progress_every: f64,
-        /// How results are stored (default: Parquet for `-o NAME.parquet`, else Arrow IPC).
-        #[arg(long, value_enum)]
-        format: Option<hydrogas::output::file::Format>,
+        plot: Option<PathBuf>,
     },
     /// Validate a study and print its plan: runs, steps, memory and a time estimate.
     Check {
@@ -319,63 +312,26 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 
 pub fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run {
+        Command::Run { study, run: args } => run::run(&study, &args),
+        Command::Sensitivity {
             study,
-            output,
-            backend,
-            precision,
-            threads,
-            batch_runs,
-            quiet,
-            part_runs,
-            shard,
-            shards,
-            resume,
-            progress_every,
-            format,
-        } => {
-            let is_dataset =
-                output.to_string_lossy().ends_with('/') || output.is_dir() || part_runs.is_some();
-            let dataset = if is_dataset {
-                let (shard, shards) =
-                    hydrogas::output::dataset::shard(shard.as_deref(), shards, |k| {
-                        std::env::var(k).ok()
-                    })?;
-                let part_runs = part_runs.unwrap_or(hydrogas::output::dataset::DEFAULT_PART_RUNS);
-                if part_runs == 0 {
-                    return Err(hydrogas::error::Error::Input {
-                        file: "command line".into(),
-                        message: "argument `--part-runs`: expected at least 1 run per part".into(),
-                    });
-                }
-                Some(hydrogas::run::Split {
-                    part_runs,
-                    shard,
-                    shards,
-                    resume,
-                })
-            } else {
-                if shard.is_some() || shards.is_some() || resume {
-                    return Err(hydrogas::error::Error::Input {
-                        file: "command line".into(),
-                        message: "arguments `--shard`, `--shards` and `--resume` apply to a dataset directory; expected `-o DIR/`".into(),
-                    });
-                }
-                None
-            };
-            run::run(
-                &study,
-                &output,
-                backend,
-                precision,
-                threads,
-                batch_runs,
-                quiet,
-                dataset,
-                progress_every,
-                format,
-            )
-        }
+            run: args,
+            metrics,
+            robust,
+            bootstrap,
+            confidence,
+            indices,
+            plot,
+        } => sensitivity::sensitivity(&sensitivity::Args {
+            study: &study,
+            run: &args,
+            metrics: &metrics,
+            robust,
+            bootstrap,
+            confidence,
+            indices: &indices,
+            plot: plot.as_deref(),
+        }),
         Command::Check {
             study,
             precision,

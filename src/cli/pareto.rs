@@ -24,7 +24,8 @@ pub enum Robust {
 }
 
 impl Robust {
-    fn stat(self) -> &'static str {
+    /// The summary's statistic: `mean`, `p95`, `worst`.
+    pub fn stat(self) -> &'static str {
         match self {
             Robust::Mean => "mean",
             Robust::P95 => "p95",

@@ -6,52 +6,131 @@ use hydrogas::engine::Precision;
 use hydrogas::error::{Error, Result};
 use hydrogas::output::file::Format;
 pub use hydrogas::run::run_log_path;
-use hydrogas::run::{run_study, Backend, Observer, Progress, RunOptions, Sink, Split, Stop};
+use hydrogas::run::{
+    run_study, Backend, Observer, Progress, RunOptions, RunSummary, Sink, Split, Stop,
+};
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-#[allow(clippy::too_many_arguments)]
-pub fn run(
-    study_path: &Path,
-    output: &Path,
-    backend: Backend,
-    precision: Precision,
-    threads: Option<usize>,
-    batch_runs: Option<u64>,
-    quiet: bool,
-    dataset: Option<Split>,
-    progress_every_s: f64,
-    format: Option<Format>,
-) -> Result<()> {
-    if batch_runs == Some(0) {
+/// How `run`, `sensitivity` and `optimize` run a study: the engine, batches, output format and
+/// a dataset directory's parts and shards.
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// Output file (Arrow IPC, or Parquet for `.parquet`), or a dataset directory `DIR/`.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
+    /// Worker threads (default: all cores; at most four per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Runs per engine batch (default: on the CPU up to 4096 runs and 10^8 run-steps, on a GPU
+    /// up to 262144 runs; at most 2^20).
+    #[arg(long)]
+    pub batch_runs: Option<u64>,
+    /// No summary on stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Runs per part of a dataset directory (`-o DIR/`).
+    #[arg(long)]
+    pub part_runs: Option<u64>,
+    /// This process's shard of the dataset, K/N (default: from SLURM_ARRAY_TASK_ID,
+    /// JOB_COMPLETION_INDEX with --shards, AWS_BATCH_JOB_ARRAY_INDEX, else 0/1).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Number of shards of a Kubernetes Indexed Job (with JOB_COMPLETION_INDEX).
+    #[arg(long)]
+    pub shards: Option<u64>,
+    /// Keep the dataset's whole parts and write the missing or damaged ones.
+    #[arg(long)]
+    pub resume: bool,
+    /// When stderr is not a terminal, a progress line at most every this many seconds.
+    #[arg(long, default_value_t = 10.0)]
+    pub progress_every: f64,
+    /// How results are stored (default: Parquet for `-o NAME.parquet`, else Arrow IPC).
+    #[arg(long, value_enum)]
+    pub format: Option<Format>,
+}
+
+impl RunArgs {
+    /// The dataset split `-o DIR/` asks for (shard from the arguments or the environment),
+    /// or None for a single file; the dataset arguments without a directory are refused.
+    fn split(&self) -> Result<Option<Split>> {
+        let cli = |message: &str| Error::Input {
+            file: "command line".into(),
+            message: message.into(),
+        };
+        let is_dataset = self.output.to_string_lossy().ends_with('/')
+            || self.output.is_dir()
+            || self.part_runs.is_some();
+        if !is_dataset {
+            if self.shard.is_some() || self.shards.is_some() || self.resume {
+                return Err(cli("arguments `--shard`, `--shards` and `--resume` apply to a dataset directory; expected `-o DIR/`"));
+            }
+            return Ok(None);
+        }
+        let (shard, shards) =
+            hydrogas::output::dataset::shard(self.shard.as_deref(), self.shards, |k| {
+                std::env::var(k).ok()
+            })?;
+        let part_runs = self
+            .part_runs
+            .unwrap_or(hydrogas::output::dataset::DEFAULT_PART_RUNS);
+        if part_runs == 0 {
+            return Err(cli(
+                "argument `--part-runs`: expected at least 1 run per part",
+            ));
+        }
+        Ok(Some(Split {
+            part_runs,
+            shard,
+            shards,
+            resume: self.resume,
+        }))
+    }
+}
+
+/// `hydrogas run`: the study at `study_path` run as `args` say ([`run_plan`]).
+pub fn run(study_path: &Path, args: &RunArgs) -> Result<()> {
+    let plan = Plan::new(Study::load(study_path)?)?;
+    run_plan(&plan, args).map(|_| ())
+}
+
+/// Runs `plan` as `args` say, printing a closing summary unless quiet, and returns what the
+/// run did (a stopped run is the error [`Error::Interrupted`]).
+pub fn run_plan(plan: &Plan, args: &RunArgs) -> Result<RunSummary> {
+    let dataset = args.split()?;
+    if args.batch_runs == Some(0) {
         return Err(Error::Input {
             file: "command line".into(),
             message: "argument `--batch-runs`: expected at least 1 run per batch, got 0".into(),
         });
     }
-    let format = output_format(output, format, dataset.is_some())?;
-    let plan = Plan::new(Study::load(study_path)?)?;
+    let (output, quiet) = (args.output.as_path(), args.quiet);
+    let format = output_format(output, args.format, dataset.is_some())?;
     let sink = match dataset {
         None => Sink::File(output.to_path_buf()),
         Some(d) => Sink::Dataset(output.to_path_buf(), d),
     };
     let printer = Printer::new(quiet)?;
     let options = RunOptions {
-        backend,
-        precision,
-        threads,
-        batch_runs,
+        backend: args.backend,
+        precision: args.precision,
+        threads: args.threads,
+        batch_runs: args.batch_runs,
         format,
         // A terminal's bar is redrawn after every batch.
         progress_every_s: if printer.terminal {
             0.0
         } else {
-            progress_every_s
+            args.progress_every
         },
         quiet,
     };
-    let summary = run_study(&plan, &options, &sink, &printer)?;
+    let summary = run_study(plan, &options, &sink, &printer)?;
     let shown = summary.output.display();
     if let Some(Stop { name, signal }) = summary.stopped {
         printer.end_line();
@@ -95,7 +174,7 @@ pub fn run(
             eprintln!("{}", startup.summary());
         }
     }
-    Ok(())
+    Ok(summary)
 }
 
 /// What `hydrogas run` shows on stderr: notes and progress unless `--quiet`, warnings always.

@@ -2,7 +2,7 @@
 //! set. A run's index fixes its design, terrain and speed, so shards and batches agree.
 
 use super::limits::{self, over, Limits, Size};
-use super::sample::{all_numbers, numbers_or_strings, Method, SampleSpec, Sampler};
+use super::sample::{all_numbers, numbers_or_strings, SampleSpec, Sampler};
 use super::spec::{Model, ModelKind, Samples, Terrain};
 use super::Study;
 use crate::error::{Error, Result};
@@ -681,16 +681,10 @@ impl Plan {
             .map(|a| (axis_key(&a.name), a.values.len() as u64))
             .collect();
         if let Some(spec) = &study.sample {
-            let points = match spec.method {
-                Method::Grid => Sampler::new(spec, study.info.seed).count(),
-                _ => spec.count,
-            };
-            let key = if spec.method == Method::Grid {
-                "sample.levels"
-            } else {
-                "sample.count"
-            };
-            design_factors.push((key.into(), points as u64));
+            let points = spec
+                .points()
+                .expect("a sample's size is checked when it is parsed");
+            design_factors.push((spec.count_key().into(), points as u64));
         }
         let terrain_factors: Vec<(String, u64)> = terrain_axes
             .iter()

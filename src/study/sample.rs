@@ -1,7 +1,8 @@
 //! The `[sample]` block (DESIGN §4): design factors drawn by `grid`, `random`, `lhs` or scrambled
 //! `sobol` from `uniform`, `log_uniform`, `normal` (optionally truncated) or `choice`
-//! distributions. Every sampler is a fixed map from a point's index to its coordinates, seeded
-//! by the study seed alone, so shards and batches see the same points.
+//! distributions, or placed for a sensitivity analysis by `saltelli` (Sobol' indices) or
+//! `morris` (elementary effects). Every sampler is a fixed map from a point's index to its
+//! coordinates, seeded by the study seed alone, so shards and batches see the same points.
 
 use crate::terrain::SplitMix64;
 use std::f64::consts::SQRT_2;
@@ -30,6 +31,16 @@ pub enum Method {
     Lhs,
     /// Sobol' points (Joe & Kuo 2008 direction numbers) with Owen's nested uniform scrambling.
     Sobol,
+    /// Saltelli's design for Sobol' indices (Saltelli et al. 2010, §3): two independent
+    /// matrices A and B of `count` rows (the first and last k coordinates of one scrambled
+    /// Sobol' sequence in 2k dimensions), and for each factor i the matrix A_B^i, A with column
+    /// i from B (and B_A^i for second-order indices). Points are grouped by row j:
+    /// A_j, A_B^1_j … A_B^k_j, B_j (then B_A^1_j … B_A^k_j), k + 2 (or 2k + 2) points each.
+    Saltelli,
+    /// Morris' one-at-a-time trajectories (Morris 1991; Saltelli et al. 2008, §3.3): each of
+    /// `trajectories` starts at a random point of a `levels`-level grid and moves every factor
+    /// once, in random order and direction, by Δ = p / (2 (p − 1)); k + 1 points each.
+    Morris,
 }
 
 impl Method {
@@ -39,6 +50,8 @@ impl Method {
             Method::Random => "random",
             Method::Lhs => "lhs",
             Method::Sobol => "sobol",
+            Method::Saltelli => "saltelli",
+            Method::Morris => "morris",
         }
     }
 }
@@ -79,15 +92,55 @@ pub struct Factor {
 #[derive(Clone, Debug)]
 pub struct SampleSpec {
     pub method: Method,
-    /// Points (random, lhs, sobol).
+    /// Points (random, lhs, sobol), rows N of A and B (saltelli), trajectories r (morris).
     pub count: usize,
-    /// Levels per continuous factor (grid).
+    /// Levels per continuous factor (grid), levels p of the grid (morris).
     pub levels: usize,
+    /// Saltelli: also the B_A^i matrices that second-order indices need.
+    pub second_order: bool,
     pub factors: Vec<Factor>,
+}
+
+impl SampleSpec {
+    /// Number of points of the sample: the grid's product of levels, N (k + 2) or N (2k + 2)
+    /// for Saltelli's design, r (k + 1) for Morris'; None above [`MAX_POINTS`].
+    pub fn points(&self) -> Option<usize> {
+        let k = self.factors.len();
+        match self.method {
+            Method::Grid => self.factors.iter().try_fold(1usize, |acc, f| {
+                acc.checked_mul(f.distribution.grid_levels(self.levels))
+            }),
+            Method::Random | Method::Lhs | Method::Sobol => Some(self.count),
+            Method::Saltelli => self.count.checked_mul(self.saltelli_block()),
+            Method::Morris => self.count.checked_mul(k + 1),
+        }
+        .filter(|&n| n <= MAX_POINTS)
+    }
+
+    /// Points per row of Saltelli's design: k + 2, or 2k + 2 with second order.
+    pub fn saltelli_block(&self) -> usize {
+        let k = self.factors.len();
+        if self.second_order {
+            2 * k + 2
+        } else {
+            k + 2
+        }
+    }
+
+    /// The key whose value sets the number of points (for errors and `check`).
+    pub fn count_key(&self) -> &'static str {
+        match self.method {
+            Method::Grid => "sample.levels",
+            Method::Morris => "sample.trajectories",
+            _ => "sample.count",
+        }
+    }
 }
 
 /// Largest number of sampled factors (the direction numbers shipped for Sobol').
 pub const MAX_FACTORS: usize = 100;
+/// Largest number of factors of Saltelli's design: its base sequence has 2k dimensions.
+pub const MAX_SALTELLI_FACTORS: usize = MAX_FACTORS / 2;
 /// Largest number of points of one sample (32-bit Sobol' indices).
 pub const MAX_POINTS: usize = 1 << 32;
 
@@ -280,8 +333,12 @@ pub struct Sampler {
     bounded: Vec<bool>,
     /// LHS: a permutation of 0..count per factor (Fisher–Yates from the seed).
     strata: Vec<Vec<u32>>,
-    /// Sobol': 32 direction numbers per factor.
+    /// Sobol' (and Saltelli's base sequence): 32 direction numbers per dimension.
     directions: Vec<Vec<u32>>,
+    /// Factors k.
+    dims: usize,
+    /// Saltelli: points per row; Morris: levels p.
+    block: usize,
 }
 
 impl Sampler {
@@ -297,10 +354,9 @@ impl Sampler {
                 .collect(),
             _ => Vec::new(),
         };
-        let count = match spec.method {
-            Method::Grid => grid_levels.iter().product(),
-            _ => spec.count,
-        };
+        let count = spec
+            .points()
+            .expect("a sample's size is checked when it is parsed");
         let strata = match spec.method {
             Method::Lhs => (0..dims)
                 .map(|d| {
@@ -315,13 +371,18 @@ impl Sampler {
                 .collect(),
             _ => Vec::new(),
         };
-        let directions = match spec.method {
-            Method::Sobol => sobol::Sobol::<u32>::init_direction_vals::<u32>(
-                dims,
+        let sobol_dims = match spec.method {
+            Method::Sobol => dims,
+            Method::Saltelli => 2 * dims,
+            _ => 0,
+        };
+        let directions = match sobol_dims {
+            0 => Vec::new(),
+            n => sobol::Sobol::<u32>::init_direction_vals::<u32>(
+                n,
                 32,
                 &sobol::params::JoeKuoD6::minimal(),
             ),
-            _ => Vec::new(),
         };
         Sampler {
             method: spec.method,
@@ -335,6 +396,12 @@ impl Sampler {
                 .collect(),
             strata,
             directions,
+            dims,
+            block: match spec.method {
+                Method::Saltelli => spec.saltelli_block(),
+                Method::Morris => spec.levels,
+                _ => 0,
+            },
         }
     }
 
@@ -371,34 +438,102 @@ impl Sampler {
                 let jitter = unit_from(mix(self.seed, i as u64, d as u64));
                 (self.strata[d][i] as f64 + jitter) / self.count as f64
             }
-            Method::Sobol => {
-                let v = &self.directions[d];
-                let mut x = 0u32;
-                let mut bits = i as u64;
-                let mut j = 0;
-                while bits != 0 {
-                    if bits & 1 == 1 {
-                        x ^= v[j];
-                    }
-                    bits >>= 1;
-                    j += 1;
-                }
-                let x = owen_scramble(x, mix(self.seed, 2, d as u64));
-                // The bits below the 32 the points resolve: uniform, as Owen's scramble makes them.
-                let low = unit_from(mix(self.seed, 3 + i as u64, d as u64));
-                (x as f64 + low) / 4_294_967_296.0
+            Method::Sobol => self.sobol(i, d),
+            Method::Saltelli => {
+                let (row, b) = (i / self.block, i % self.block);
+                let k = self.dims;
+                // Which matrix coordinate d of this point comes from: A (dimension d of the
+                // base sequence) or B (dimension k + d).
+                let from_b = match b {
+                    0 => false,
+                    b if b <= k => d == b - 1,
+                    b if b == k + 1 => true,
+                    b => d != b - k - 2,
+                };
+                self.sobol(row, if from_b { k + d } else { d })
+            }
+            Method::Morris => {
+                let t = self.morris_trajectory(i / (self.dims + 1));
+                let step = i % (self.dims + 1);
+                // Level indices: the start, then Δ = p/2 levels up or down once moved.
+                let half = self.block / 2;
+                let (base, up, order) = (t.base[d], t.up[d], t.order[d]);
+                let start = if up { base } else { base + half };
+                let level = match (order < step, up) {
+                    (false, _) => start,
+                    (true, true) => start + half,
+                    (true, false) => start - half,
+                };
+                level as f64 / (self.block - 1) as f64
             }
         }
     }
+
+    /// Coordinate `d` of point `i` of the scrambled Sobol' sequence.
+    fn sobol(&self, i: usize, d: usize) -> f64 {
+        let v = &self.directions[d];
+        let mut x = 0u32;
+        let mut bits = i as u64;
+        let mut j = 0;
+        while bits != 0 {
+            if bits & 1 == 1 {
+                x ^= v[j];
+            }
+            bits >>= 1;
+            j += 1;
+        }
+        let x = owen_scramble(x, mix(self.seed, 2, d as u64));
+        // The bits below the 32 the points resolve: uniform, as Owen's scramble makes them.
+        let low = unit_from(mix(self.seed, 3 + i as u64, d as u64));
+        (x as f64 + low) / 4_294_967_296.0
+    }
+
+    /// Trajectory `t` of a Morris design: each factor's base level (from the p/2 lowest, so
+    /// that a move of p/2 levels stays on the grid), whether it moves up, and its place in
+    /// the order of moves (a Fisher–Yates permutation), all from the seed and t alone.
+    fn morris_trajectory(&self, t: usize) -> MorrisTrajectory {
+        let k = self.dims;
+        let mut rng = SplitMix64(mix(self.seed, 4, t as u64));
+        let half = (self.block / 2) as u64;
+        let base = (0..k).map(|_| (rng.next_u64() % half) as usize).collect();
+        let up = (0..k).map(|_| rng.next_u64() >> 63 == 0).collect();
+        let mut moves: Vec<usize> = (0..k).collect();
+        for i in (1..k).rev() {
+            let j = (rng.next_u64() % (i as u64 + 1)) as usize;
+            moves.swap(i, j);
+        }
+        // order[f]: the step at which factor f moves.
+        let mut order = vec![0; k];
+        for (step, &f) in moves.iter().enumerate() {
+            order[f] = step;
+        }
+        MorrisTrajectory { base, up, order }
+    }
 }
 
-/// Parses `[sample]`: `method`, `count` (not for grid), `levels` (grid only) and
+/// One Morris trajectory's random choices, per factor.
+struct MorrisTrajectory {
+    base: Vec<usize>,
+    up: Vec<bool>,
+    order: Vec<usize>,
+}
+
+/// Parses `[sample]`: `method`, `count` (points; rows N of Saltelli's design), `levels` (grid;
+/// Morris, 4 by default), `trajectories` (Morris), `second_order` (Saltelli) and
 /// `[sample.factors]` whose keys are dotted parameter paths. Errors name the key.
 pub fn parse(table: &toml::Table) -> Result<SampleSpec, String> {
+    const KEYS: [&str; 6] = [
+        "method",
+        "count",
+        "levels",
+        "trajectories",
+        "second_order",
+        "factors",
+    ];
     for k in table.keys() {
-        if !["method", "count", "levels", "factors"].contains(&k.as_str()) {
+        if !KEYS.contains(&k.as_str()) {
             return Err(format!(
-                "key `sample.{k}`: expected only `method`, `count`, `levels` and `factors`"
+                "key `sample.{k}`: expected only `method`, `count`, `levels`, `trajectories`, `second_order` and `factors`"
             ));
         }
     }
@@ -407,44 +542,80 @@ pub fn parse(table: &toml::Table) -> Result<SampleSpec, String> {
         Some("random") => Method::Random,
         Some("lhs") => Method::Lhs,
         Some("sobol") => Method::Sobol,
+        Some("saltelli") => Method::Saltelli,
+        Some("morris") => Method::Morris,
         _ => {
             return Err(
-                "key `sample.method`: expected \"grid\", \"random\", \"lhs\" or \"sobol\"".into(),
+                "key `sample.method`: expected \"grid\", \"random\", \"lhs\", \"sobol\", \"saltelli\" or \"morris\"".into(),
             )
         }
     };
-    let int = |key: &str| -> Result<Option<usize>, String> {
+    let name = method.as_str();
+    // The keys each method takes besides `method` and `factors`.
+    let takes: &[&str] = match method {
+        Method::Grid => &["levels"],
+        Method::Random | Method::Lhs | Method::Sobol => &["count"],
+        Method::Saltelli => &["count", "second_order"],
+        Method::Morris => &["trajectories", "levels"],
+    };
+    for k in ["count", "levels", "trajectories", "second_order"] {
+        if table.contains_key(k) && !takes.contains(&k) {
+            return Err(format!(
+                "key `sample.{k}`: not a key of method \"{name}\" (it takes {})",
+                takes
+                    .iter()
+                    .map(|t| format!("`sample.{t}`"))
+                    .collect::<Vec<_>>()
+                    .join(" and ")
+            ));
+        }
+    }
+    let int = |key: &str, min: i64| -> Result<Option<usize>, String> {
         match table.get(key) {
             None => Ok(None),
             Some(v) => v
                 .as_integer()
-                .filter(|&n| n >= 1 && (n as u64) <= MAX_POINTS as u64)
+                .filter(|&n| n >= min && (n as u64) <= MAX_POINTS as u64)
                 .map(|n| Some(n as usize))
                 .ok_or_else(|| {
-                    format!("key `sample.{key}`: expected an integer from 1 to {MAX_POINTS}")
+                    format!("key `sample.{key}`: expected an integer from {min} to {MAX_POINTS}")
                 }),
         }
     };
-    let (count, levels) = (int("count")?, int("levels")?);
+    let second_order = match table.get("second_order") {
+        None => false,
+        Some(v) => v
+            .as_bool()
+            .ok_or("key `sample.second_order`: expected true or false")?,
+    };
+    let need = |key: &str, what: &str, n: Option<usize>| {
+        n.ok_or_else(|| format!("key `sample.{key}`: expected {what} (an integer)"))
+    };
     let (count, levels) = match method {
-        Method::Grid => {
-            if count.is_some() {
-                return Err("key `sample.count`: a grid's size is the product of its levels; give `sample.levels` instead".into());
-            }
-            (0, levels.unwrap_or(0))
-        }
-        _ => {
-            if levels.is_some() {
+        Method::Grid => (0, int("levels", 1)?.unwrap_or(0)),
+        Method::Random | Method::Lhs | Method::Sobol => (
+            need("count", "the number of points", int("count", 1)?)?,
+            0,
+        ),
+        // The estimators' variances and the bootstrap need at least two rows.
+        Method::Saltelli => (
+            need("count", "the rows N of matrices A and B", int("count", 2)?)?,
+            0,
+        ),
+        Method::Morris => {
+            let levels = int("levels", 2)?.unwrap_or(4);
+            if levels % 2 != 0 || levels > 1 << 16 {
                 return Err(format!(
-                    "key `sample.levels`: only a grid has levels; `{}` takes `sample.count`",
-                    method.as_str()
+                    "key `sample.levels`: a Morris grid needs an even number of levels p (from 2 to 65536), so that a move of Δ = p/(2(p−1)) lands on a level; got {levels}"
                 ));
             }
             (
-                count.ok_or_else(|| {
-                    "key `sample.count`: expected the number of points (an integer)".to_string()
-                })?,
-                0,
+                need(
+                    "trajectories",
+                    "the number of trajectories r",
+                    int("trajectories", 2)?,
+                )?,
+                levels,
             )
         }
     };
@@ -453,11 +624,23 @@ pub fn parse(table: &toml::Table) -> Result<SampleSpec, String> {
         .and_then(|f| f.as_table())
         .filter(|f| !f.is_empty())
         .ok_or("key `sample.factors`: expected a table of at least one factor, keyed by parameter path")?;
-    if factors_table.len() > MAX_FACTORS {
+    let max_factors = match method {
+        Method::Saltelli => MAX_SALTELLI_FACTORS,
+        _ => MAX_FACTORS,
+    };
+    if factors_table.len() > max_factors {
         return Err(format!(
-            "key `sample.factors`: expected at most {MAX_FACTORS} factors, got {}",
+            "key `sample.factors`: expected at most {max_factors} factors{}, got {}",
+            if method == Method::Saltelli {
+                " for Saltelli's design (its base sequence has twice as many dimensions)"
+            } else {
+                ""
+            },
             factors_table.len()
         ));
+    }
+    if second_order && factors_table.len() < 2 {
+        return Err("key `sample.second_order`: second-order indices need at least two factors".into());
     }
     let mut factors = Vec::new();
     for (path, v) in factors_table {
@@ -470,6 +653,11 @@ pub fn parse(table: &toml::Table) -> Result<SampleSpec, String> {
                 "key `sample.levels`: expected the number of grid levels of `{path}` (an integer)"
             ));
         }
+        if method == Method::Morris && !distribution.bounded() {
+            return Err(format!(
+                "key `sample.factors.\"{path}\"`: a Morris design places points on the ends of each factor's range; give a normal factor both `min` and `max`"
+            ));
+        }
         factors.push(Factor {
             path: path.clone(),
             distribution,
@@ -479,21 +667,14 @@ pub fn parse(table: &toml::Table) -> Result<SampleSpec, String> {
         method,
         count,
         levels,
+        second_order,
         factors,
     };
-    if method == Method::Grid {
-        let n = spec
-            .factors
-            .iter()
-            .try_fold(1usize, |acc, f| {
-                acc.checked_mul(f.distribution.grid_levels(levels))
-            })
-            .filter(|&n| n <= MAX_POINTS);
-        if n.is_none() {
-            return Err(format!(
-                "key `sample.levels`: the grid has more than {MAX_POINTS} points"
-            ));
-        }
+    if spec.points().is_none() {
+        return Err(format!(
+            "key `{}`: the sample has more than {MAX_POINTS} points",
+            spec.count_key()
+        ));
     }
     Ok(spec)
 }
