@@ -8,6 +8,7 @@ pub mod error;
 pub mod layout;
 pub mod metrics;
 pub mod model;
+pub mod optimize;
 pub mod output;
 pub mod plot;
 pub mod real;

@@ -323,6 +323,59 @@ impl Expr {
         arrow::compute::filter_record_batch(t, &keep).map_err(|e| e.to_string())
     }
 
+    /// By how much each row of `t` fails the filter read as a constraint (0 where it holds),
+    /// for Deb's constrained domination: a numeric comparison `column OP v` that fails by
+    /// |x − v| counts |x − v| / |v| (/ 1 for v = 0), at least f64::EPSILON; a failed text
+    /// comparison or `not` counts 1; `and` sums its terms' amounts, `or` takes the least; a
+    /// null or NaN cell fails by infinity.
+    pub fn violation(&self, t: &RecordBatch) -> Result<Vec<f64>, String> {
+        let passes = self.rows(t)?;
+        let amounts = match self {
+            Expr::Or(terms) | Expr::And(terms) => {
+                let each = terms
+                    .iter()
+                    .map(|e| e.violation(t))
+                    .collect::<Result<Vec<_>, String>>()?;
+                let or = matches!(self, Expr::Or(_));
+                (0..t.num_rows())
+                    .map(|i| {
+                        let v = each.iter().map(|e| e[i]);
+                        if or {
+                            v.fold(f64::INFINITY, f64::min)
+                        } else {
+                            v.sum()
+                        }
+                    })
+                    .collect()
+            }
+            Expr::Not(_) => vec![1.0; t.num_rows()],
+            Expr::Cmp(name, _, Value::Num(v)) => {
+                let c = t
+                    .column_by_name(name)
+                    .ok_or_else(|| format!("`{name}` is not a column of the dataset"))?;
+                let x = arrow::compute::cast(c, &DataType::Float64).map_err(|e| e.to_string())?;
+                let x = x.as_primitive::<Float64Type>();
+                let scale = if *v == 0.0 { 1.0 } else { v.abs() };
+                (0..t.num_rows())
+                    .map(|i| {
+                        let d = (x.value(i) - v).abs() / scale;
+                        if x.is_null(i) || d.is_nan() {
+                            f64::INFINITY
+                        } else {
+                            d.max(f64::EPSILON)
+                        }
+                    })
+                    .collect()
+            }
+            Expr::Cmp(..) => vec![1.0; t.num_rows()],
+        };
+        Ok(passes
+            .iter()
+            .zip(amounts)
+            .map(|(&p, a)| if p { 0.0 } else { a })
+            .collect())
+    }
+
     /// Which rows of `t` pass; an unknown column or a number compared with text (or the other
     /// way) is an error naming the column. Every term is evaluated, so such an error is
     /// reported wherever it sits.

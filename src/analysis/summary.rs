@@ -13,6 +13,26 @@ use arrow::record_batch::RecordBatch;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
+/// How each design is reduced over its terrain realisations and speeds (`--robust`): one of
+/// its metrics' [`STATISTICS`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Robust {
+    Mean,
+    P95,
+    Worst,
+}
+
+impl Robust {
+    /// The summary's statistic: `mean`, `p95`, `worst`.
+    pub fn stat(self) -> &'static str {
+        match self {
+            Robust::Mean => "mean",
+            Robust::P95 => "p95",
+            Robust::Worst => "worst",
+        }
+    }
+}
+
 /// The statistics of each metric, in output order (column `{metric}_{stat}`).
 pub const STATISTICS: [&str; 4] = ["mean", "std", "p95", "worst"];
 

@@ -5,6 +5,7 @@ mod characteristics;
 mod check;
 mod info;
 mod interrupt;
+mod optimize;
 mod pareto;
 mod plot;
 mod quiet;
@@ -66,6 +67,48 @@ enum Command {
         /// Also draw the indices as bars with their intervals to this SVG file.
         #[arg(long)]
         plot: Option<PathBuf>,
+    },
+    /// Multi-objective optimisation (NSGA-II) of the study's `[sample.factors]` within their
+    /// bounds: objectives robust over the study's terrain cases and speeds, constraints as
+    /// `--where` expressions, one engine batch per generation; every design and a checkpoint per
+    /// generation in the output directory, which `--resume` continues.
+    Optimize {
+        study: PathBuf,
+        /// The optimisation's directory (generations, checkpoint, front, plots).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// A metric to minimise (repeat for each).
+        #[arg(long)]
+        minimize: Vec<String>,
+        /// A metric to maximise (repeat for each).
+        #[arg(long)]
+        maximize: Vec<String>,
+        /// A constraint, e.g. 'sws_used_fraction < 1' (repeat for each; metrics by name, as
+        /// their robust value); a design with a run not ok is infeasible.
+        #[arg(long = "where")]
+        constraints: Vec<String>,
+        /// Each design's objectives: this statistic over its terrain cases and speeds.
+        #[arg(long, value_enum, default_value_t = pareto::Robust::Mean)]
+        robust: pareto::Robust,
+        /// Designs per generation (even).
+        #[arg(long, default_value_t = 100)]
+        population: usize,
+        /// Generations after the initial population.
+        #[arg(long, default_value_t = 50)]
+        generations: usize,
+        /// Hypervolume reference point, one value per objective in its own units (default: each
+        /// objective's worst over generation 0's feasible designs plus a tenth of its range).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        reference: Option<Vec<f64>>,
+        /// Continue the optimisation in the directory from its last checkpoint.
+        #[arg(long)]
+        resume: bool,
+        /// Results of a design of experiments of the same problem (`hydrogas run` of the study):
+        /// its front's hypervolume against the same reference, beside the optimiser's.
+        #[arg(long)]
+        compare: Option<PathBuf>,
+        #[command(flatten)]
+        engine: run::EngineArgs,
     },
     /// Validate a study and print its plan: runs, steps, memory and a time estimate.
     Check {
@@ -331,6 +374,33 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             confidence,
             indices: &indices,
             plot: plot.as_deref(),
+        }),
+        Command::Optimize {
+            study,
+            output,
+            minimize,
+            maximize,
+            constraints,
+            robust,
+            population,
+            generations,
+            reference,
+            resume,
+            compare,
+            engine,
+        } => optimize::optimize(&optimize::Args {
+            study: &study,
+            output: &output,
+            minimize: &minimize,
+            maximize: &maximize,
+            constraints: &constraints,
+            robust,
+            population,
+            generations,
+            reference,
+            resume,
+            compare: compare.as_deref(),
+            engine: &engine,
         }),
         Command::Check {
             study,

@@ -11,28 +11,10 @@ use hydrogas::error::{Error, Result};
 use hydrogas::output::file::ResultFile;
 use hydrogas::output::target::Outputs;
 use hydrogas::plot::{front_chart, write_svg, FrontGroup};
+pub use hydrogas::analysis::summary::Robust;
 use hydrogas::text::terminal_safe;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-
-/// How each design is reduced over its terrain realisations before ranking.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Robust {
-    Mean,
-    P95,
-    Worst,
-}
-
-impl Robust {
-    /// The summary's statistic: `mean`, `p95`, `worst`.
-    pub fn stat(self) -> &'static str {
-        match self {
-            Robust::Mean => "mean",
-            Robust::P95 => "p95",
-            Robust::Worst => "worst",
-        }
-    }
-}
 
 pub struct Args<'a> {
     pub datasets: &'a [PathBuf],

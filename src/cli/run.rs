@@ -13,13 +13,10 @@ use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use std::path::{Path, PathBuf};
 
-/// How `run`, `sensitivity` and `optimize` run a study: the engine, batches, output format and
-/// a dataset directory's parts and shards.
+/// The engine a study runs on and how it reports: the options `run`, `sensitivity` and
+/// `optimize` share.
 #[derive(clap::Args, Debug)]
-pub struct RunArgs {
-    /// Output file (Arrow IPC, or Parquet for `.parquet`), or a dataset directory `DIR/`.
-    #[arg(short, long)]
-    pub output: PathBuf,
+pub struct EngineArgs {
     #[arg(long, value_enum, default_value_t = Backend::Auto)]
     pub backend: Backend,
     #[arg(long, value_enum, default_value_t = Precision::F32)]
@@ -34,6 +31,42 @@ pub struct RunArgs {
     /// No summary on stderr.
     #[arg(long, short)]
     pub quiet: bool,
+    /// When stderr is not a terminal, a progress line at most every this many seconds.
+    #[arg(long, default_value_t = 10.0)]
+    pub progress_every: f64,
+}
+
+impl EngineArgs {
+    /// The run options of these arguments for results stored as `format`, progress redrawn
+    /// after every batch on a terminal.
+    pub fn options(&self, format: Format, terminal: bool) -> Result<RunOptions> {
+        if self.batch_runs == Some(0) {
+            return Err(Error::Input {
+                file: "command line".into(),
+                message: "argument `--batch-runs`: expected at least 1 run per batch, got 0".into(),
+            });
+        }
+        Ok(RunOptions {
+            backend: self.backend,
+            precision: self.precision,
+            threads: self.threads,
+            batch_runs: self.batch_runs,
+            format,
+            progress_every_s: if terminal { 0.0 } else { self.progress_every },
+            quiet: self.quiet,
+        })
+    }
+}
+
+/// How `run` and `sensitivity` run a study: the engine, the output and a dataset directory's
+/// parts and shards.
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// Output file (Arrow IPC, or Parquet for `.parquet`), or a dataset directory `DIR/`.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub engine: EngineArgs,
     /// Runs per part of a dataset directory (`-o DIR/`).
     #[arg(long)]
     pub part_runs: Option<u64>,
@@ -47,9 +80,6 @@ pub struct RunArgs {
     /// Keep the dataset's whole parts and write the missing or damaged ones.
     #[arg(long)]
     pub resume: bool,
-    /// When stderr is not a terminal, a progress line at most every this many seconds.
-    #[arg(long, default_value_t = 10.0)]
-    pub progress_every: f64,
     /// How results are stored (default: Parquet for `-o NAME.parquet`, else Arrow IPC).
     #[arg(long, value_enum)]
     pub format: Option<Format>,
@@ -103,33 +133,14 @@ pub fn run(study_path: &Path, args: &RunArgs) -> Result<()> {
 /// run did (a stopped run is the error [`Error::Interrupted`]).
 pub fn run_plan(plan: &Plan, args: &RunArgs) -> Result<RunSummary> {
     let dataset = args.split()?;
-    if args.batch_runs == Some(0) {
-        return Err(Error::Input {
-            file: "command line".into(),
-            message: "argument `--batch-runs`: expected at least 1 run per batch, got 0".into(),
-        });
-    }
-    let (output, quiet) = (args.output.as_path(), args.quiet);
+    let (output, quiet) = (args.output.as_path(), args.engine.quiet);
     let format = output_format(output, args.format, dataset.is_some())?;
     let sink = match dataset {
         None => Sink::File(output.to_path_buf()),
         Some(d) => Sink::Dataset(output.to_path_buf(), d),
     };
     let printer = Printer::new(quiet)?;
-    let options = RunOptions {
-        backend: args.backend,
-        precision: args.precision,
-        threads: args.threads,
-        batch_runs: args.batch_runs,
-        format,
-        // A terminal's bar is redrawn after every batch.
-        progress_every_s: if printer.terminal {
-            0.0
-        } else {
-            args.progress_every
-        },
-        quiet,
-    };
+    let options = args.engine.options(format, printer.terminal)?;
     let summary = run_study(plan, &options, &sink, &printer)?;
     let shown = summary.output.display();
     if let Some(Stop { name, signal }) = summary.stopped {
@@ -181,15 +192,15 @@ pub fn run_plan(plan: &Plan, args: &RunArgs) -> Result<RunSummary> {
 /// Progress is a bar redrawn after every batch on a terminal (runs done, runs/s, time left),
 /// and otherwise (a batch log) a plain line at most every `--progress-every` seconds. A stop
 /// signal ([`Interrupt`]) stops the run.
-struct Printer {
+pub struct Printer {
     quiet: bool,
-    terminal: bool,
+    pub terminal: bool,
     interrupt: Interrupt,
 }
 
 impl Printer {
     /// Installs the stop signals' handlers for the rest of the process.
-    fn new(quiet: bool) -> Result<Printer> {
+    pub fn new(quiet: bool) -> Result<Printer> {
         use std::io::IsTerminal;
         Ok(Printer {
             quiet,

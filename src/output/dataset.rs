@@ -56,6 +56,10 @@ pub struct Identity {
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub exposure_inputs: BTreeMap<String, String>,
     pub runs: u64,
+    /// The SHA-256 of the design points a program gave (an optimiser's generation), which the
+    /// study text does not hold.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design_points_sha256: Option<String>,
     pub precision: String,
     /// `cpu` or `gpu`.
     pub backend: String,
@@ -100,6 +104,19 @@ impl Identity {
                 .map(|b| (b.file.clone(), b.sha256.clone()))
                 .collect(),
             runs: plan.runs(),
+            design_points_sha256: study
+                .sample
+                .as_ref()
+                .filter(|s| s.method == crate::study::sample::Method::Given)
+                .map(|s| {
+                    let bits: Vec<u8> = s
+                        .given
+                        .iter()
+                        .flatten()
+                        .flat_map(|u| u.to_le_bytes())
+                        .collect();
+                    sha256_hex(&bits)
+                }),
             precision: precision.to_string(),
             backend: backend.to_string(),
             version: env!("CARGO_PKG_VERSION").to_string(),
@@ -158,6 +175,12 @@ impl Identity {
             }
         }
         field("runs", self.runs.to_string(), other.runs.to_string());
+        let points = |p: &Option<String>| p.clone().unwrap_or_else(|| "the study's".into());
+        field(
+            "design points (SHA-256)",
+            points(&self.design_points_sha256),
+            points(&other.design_points_sha256),
+        );
         field("precision", self.precision.clone(), other.precision.clone());
         field("engine", self.backend.clone(), other.backend.clone());
         field(

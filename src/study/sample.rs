@@ -41,6 +41,9 @@ pub enum Method {
     /// `trajectories` starts at a random point of a `levels`-level grid and moves every factor
     /// once, in random order and direction, by Δ = p / (2 (p − 1)); k + 1 points each.
     Morris,
+    /// Points given by a program rather than a study (the optimiser's generations): each
+    /// point's unit coordinates, from [`SampleSpec::given`]. No study file names it.
+    Given,
 }
 
 impl Method {
@@ -52,6 +55,7 @@ impl Method {
             Method::Sobol => "sobol",
             Method::Saltelli => "saltelli",
             Method::Morris => "morris",
+            Method::Given => "given",
         }
     }
 }
@@ -99,6 +103,8 @@ pub struct SampleSpec {
     /// Saltelli: also the B_A^i matrices that second-order indices need.
     pub second_order: bool,
     pub factors: Vec<Factor>,
+    /// Given: every point's coordinates in [0, 1], one per factor.
+    pub given: Vec<Vec<f64>>,
 }
 
 impl SampleSpec {
@@ -113,6 +119,7 @@ impl SampleSpec {
             Method::Random | Method::Lhs | Method::Sobol => Some(self.count),
             Method::Saltelli => self.count.checked_mul(self.saltelli_block()),
             Method::Morris => self.count.checked_mul(k + 1),
+            Method::Given => Some(self.given.len()),
         }
         .filter(|&n| n <= MAX_POINTS)
     }
@@ -339,6 +346,8 @@ pub struct Sampler {
     dims: usize,
     /// Saltelli: points per row; Morris: levels p.
     block: usize,
+    /// Given: the points.
+    given: Vec<Vec<f64>>,
 }
 
 impl Sampler {
@@ -402,6 +411,7 @@ impl Sampler {
                 Method::Morris => spec.levels,
                 _ => 0,
             },
+            given: spec.given.clone(),
         }
     }
 
@@ -439,6 +449,7 @@ impl Sampler {
                 (self.strata[d][i] as f64 + jitter) / self.count as f64
             }
             Method::Sobol => self.sobol(i, d),
+            Method::Given => self.given[i][d],
             Method::Saltelli => {
                 let (row, b) = (i / self.block, i % self.block);
                 let k = self.dims;
@@ -557,6 +568,7 @@ pub fn parse(table: &toml::Table) -> Result<SampleSpec, String> {
         Method::Random | Method::Lhs | Method::Sobol => &["count"],
         Method::Saltelli => &["count", "second_order"],
         Method::Morris => &["trajectories", "levels"],
+        Method::Given => unreachable!("no study names method \"given\""),
     };
     for k in ["count", "levels", "trajectories", "second_order"] {
         if table.contains_key(k) && !takes.contains(&k) {
@@ -618,6 +630,7 @@ pub fn parse(table: &toml::Table) -> Result<SampleSpec, String> {
                 levels,
             )
         }
+        Method::Given => unreachable!("no study names method \"given\""),
     };
     let factors_table = table
         .get("factors")
@@ -669,6 +682,7 @@ pub fn parse(table: &toml::Table) -> Result<SampleSpec, String> {
         levels,
         second_order,
         factors,
+        given: Vec::new(),
     };
     if spec.points().is_none() {
         return Err(format!(

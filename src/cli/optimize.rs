@@ -1,0 +1,286 @@
+//! `hydrogas optimize`: NSGA-II over a study's factors ([`hydrogas::optimize::optimize`]), a
+//! line per generation, the final front printed, and its plots beside it in the directory:
+//! `front.svg` (two objectives: every evaluated design and the front) and `hypervolume.svg`
+//! (hypervolume against evaluations).
+
+use super::run::{EngineArgs, Printer};
+use hydrogas::analysis::pareto::Objective;
+use hydrogas::analysis::summary::{cell, is_factor, Robust};
+use hydrogas::error::Result;
+use hydrogas::analysis::nsga2::Individual;
+use hydrogas::optimize::{front_of, judge, optimize as run_optimizer, Generation, Problem};
+use hydrogas::output::file::Format;
+use hydrogas::output::target::Target;
+use hydrogas::plot::{front_chart, line_chart, write_svg, FrontGroup, Series};
+use hydrogas::study::Study;
+use hydrogas::text::terminal_safe;
+use std::path::Path;
+
+pub struct Args<'a> {
+    pub study: &'a Path,
+    pub output: &'a Path,
+    pub minimize: &'a [String],
+    pub maximize: &'a [String],
+    pub constraints: &'a [String],
+    pub robust: Robust,
+    pub population: usize,
+    pub generations: usize,
+    pub reference: Option<Vec<f64>>,
+    pub resume: bool,
+    pub compare: Option<&'a Path>,
+    pub engine: &'a EngineArgs,
+}
+
+fn hv_label(hv: Option<f64>) -> String {
+    hv.map_or("-".into(), |h| format!("{h:.6e}"))
+}
+
+pub fn optimize(a: &Args) -> Result<()> {
+    let objectives: Vec<Objective> = a
+        .minimize
+        .iter()
+        .map(|c| Objective {
+            column: c.clone(),
+            maximize: false,
+        })
+        .chain(a.maximize.iter().map(|c| Objective {
+            column: c.clone(),
+            maximize: true,
+        }))
+        .collect();
+    let problem = Problem {
+        objectives: objectives.clone(),
+        constraints: a.constraints.to_vec(),
+        robust: a.robust,
+        population: a.population,
+        generations: a.generations,
+        reference: a.reference.clone(),
+    };
+    let study = Study::load(a.study)?;
+    // The runs of a generation report nothing of their own; warnings and stop signals still
+    // reach the printer.
+    let printer = Printer::new(true)?;
+    let options = a.engine.options(Format::Arrow, false)?;
+    let quiet = a.engine.quiet;
+    let mut report = |g: &Generation| {
+        if quiet {
+            return;
+        }
+        eprintln!(
+            "generation {}/{}: {} evaluations, front {}, feasible {}/{}, hypervolume {}{}",
+            g.generation,
+            a.generations,
+            g.evaluations,
+            g.front,
+            g.feasible,
+            a.population,
+            hv_label(g.hypervolume),
+            if g.resumed {
+                " (from the checkpoint)".to_string()
+            } else {
+                format!(", {:.2} s", g.wall_s)
+            }
+        );
+    };
+    let outcome = run_optimizer(&study, &problem, &options, a.output, a.resume, &printer, &mut report)?;
+    let dir = outcome
+        .front_path
+        .parent()
+        .unwrap_or(Path::new("."))
+        .to_path_buf();
+    // The front, by its first objective.
+    let front = &outcome.front;
+    let stat = a.robust.stat();
+    let names: Vec<String> = front
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .filter(|n| is_factor(n))
+        .chain(objectives.iter().map(|o| format!("{}_{stat}", o.column)))
+        .collect();
+    let mut lines = vec![names.clone()];
+    let first = front.column_by_name(&format!("{}_{stat}", objectives[0].column));
+    let mut order: Vec<usize> = (0..front.num_rows()).collect();
+    if let Some(c) = first {
+        let c = c.as_any().downcast_ref::<arrow::array::Float64Array>();
+        if let Some(c) = c {
+            order.sort_by(|&x, &y| c.value(x).total_cmp(&c.value(y)));
+        }
+    }
+    for &i in &order {
+        lines.push(
+            names
+                .iter()
+                .map(|n| {
+                    front
+                        .column_by_name(n)
+                        .map_or("-".into(), |c| terminal_safe(&cell(c, i)).into_owned())
+                })
+                .collect(),
+        );
+    }
+    println!(
+        "front: {} designs after {} evaluations (hypervolume {} against {}):",
+        front.num_rows(),
+        outcome.history.last().map_or(0, |g| g.evaluations),
+        hv_label(outcome.history.last().and_then(|g| g.hypervolume)),
+        outcome.reference.as_ref().map_or("-".into(), |r| format!(
+            "({})",
+            r.iter()
+                .map(|x| format!("{x:.6e}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))
+    );
+    super::print_table(&lines, "  ");
+    let points: Vec<(f64, f64)> = outcome
+        .history
+        .iter()
+        .filter_map(|g| g.hypervolume.map(|h| (g.evaluations as f64, h)))
+        .collect();
+    let hv_svg = line_chart(
+        &format!("{}: hypervolume of the front", study.info.name),
+        "designs evaluated",
+        "hypervolume",
+        &[Series {
+            name: "NSGA-II",
+            points: &points,
+        }],
+    )?;
+    write_svg(&Target::File(dir.join("hypervolume.svg")), &hv_svg)?;
+    if objectives.len() == 2 {
+        let (x, y) = (
+            format!("{}_{stat}", objectives[0].column),
+            format!("{}_{stat}", objectives[1].column),
+        );
+        let cloud = evaluated_points(&dir, &x, &y)?;
+        let pick = |t: &arrow::record_batch::RecordBatch| -> Vec<(f64, f64)> {
+            let col = |n: &str| {
+                t.column_by_name(n)
+                    .and_then(|c| c.as_any().downcast_ref::<arrow::array::Float64Array>().cloned())
+            };
+            match (col(&x), col(&y)) {
+                (Some(a), Some(b)) => (0..t.num_rows()).map(|i| (a.value(i), b.value(i))).collect(),
+                _ => Vec::new(),
+            }
+        };
+        let mut line = pick(front);
+        line.sort_by(|p, q| p.0.total_cmp(&q.0));
+        let svg = front_chart(
+            &format!("{}: NSGA-II front ({} designs evaluated)", study.info.name, cloud.len()),
+            &x,
+            &y,
+            &cloud,
+            &[FrontGroup {
+                label: "final front".into(),
+                front: line,
+                knee: None,
+            }],
+            &[],
+        )?;
+        write_svg(&Target::File(dir.join("front.svg")), &svg)?;
+    }
+    if let Some(doe) = a.compare {
+        compare(doe, &problem, &outcome)?;
+    }
+    if !quiet {
+        eprintln!(
+            "{} generations on {}; front, generations and plots in {}",
+            outcome.history.len(),
+            outcome.adapter,
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// Every evaluated design's (x, y), from the generation tables in the directory.
+fn evaluated_points(dir: &Path, x: &str, y: &str) -> Result<Vec<(f64, f64)>> {
+    let mut names: Vec<_> = std::fs::read_dir(dir)
+        .map_err(|e| hydrogas::error::Error::input(dir, format!("cannot list: {e}")))?
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| {
+            p.file_name().is_some_and(|n| {
+                let n = n.to_string_lossy();
+                n.starts_with("generation-") && n.ends_with(".arrow") && !n.ends_with(".runs.arrow")
+            })
+        })
+        .collect();
+    names.sort();
+    let mut out = Vec::new();
+    for p in names {
+        for b in hydrogas::output::file::read_batches(&p)? {
+            let col = |n: &str| {
+                b.column_by_name(n)
+                    .and_then(|c| c.as_any().downcast_ref::<arrow::array::Float64Array>().cloned())
+            };
+            if let (Some(a), Some(c)) = (col(x), col(y)) {
+                out.extend((0..b.num_rows()).map(|i| (a.value(i), c.value(i))));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The design of experiments `doe` judged as the optimiser judges its designs, its front's
+/// hypervolume against the optimiser's reference, both printed with their evaluations and time.
+fn compare(doe: &Path, problem: &Problem, outcome: &hydrogas::optimize::Outcome) -> Result<()> {
+    let (table, _) = super::read_results(&[doe.to_path_buf()], |_| true)?;
+    let (_, judged) = judge(&table, problem)?;
+    let designs: Vec<Individual> = judged
+        .into_iter()
+        .map(|(objectives, violation)| Individual {
+            x: Vec::new(),
+            objectives,
+            violation,
+        })
+        .collect();
+    let reference = outcome
+        .reference
+        .as_ref()
+        .map(|r| r.iter().zip(&problem.objectives).map(|(x, o)| if o.maximize { -x } else { *x }).collect::<Vec<f64>>());
+    let (doe_hv, doe_front, _) = front_of(&designs, reference.as_deref());
+    let last = outcome.history.last();
+    let evaluations = last.map_or(0, |g| g.evaluations);
+    let hv = last.and_then(|g| g.hypervolume);
+    // The design of experiments' wall time from its run log, when it is beside it.
+    let log = hydrogas::run::run_log_path(doe);
+    let doe_s = std::fs::read(&log)
+        .ok()
+        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+        .and_then(|v| v["wall_s"].as_f64());
+    let optimiser_s: f64 = outcome.history.iter().map(|g| g.wall_s).sum();
+    let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) if b > 0.0 => format!(" ({:.2} %)", 100.0 * a / b),
+        _ => String::new(),
+    };
+    let lines = vec![
+        vec!["".into(), "designs evaluated".into(), "hypervolume".into(), "front".into(), "time".into()],
+        vec![
+            "design of experiments".into(),
+            designs.len().to_string(),
+            hv_label(doe_hv),
+            doe_front.to_string(),
+            doe_s.map_or("-".into(), |s| format!("{s:.2} s")),
+        ],
+        vec![
+            "NSGA-II".into(),
+            format!(
+                "{evaluations}{}",
+                ratio(Some(evaluations as f64), Some(designs.len() as f64))
+            ),
+            format!("{}{}", hv_label(hv), ratio(hv, doe_hv)),
+            last.map_or(0, |g| g.front).to_string(),
+            if outcome.history.iter().any(|g| g.resumed) {
+                format!("{optimiser_s:.2} s (this process; part resumed)")
+            } else {
+                format!("{optimiser_s:.2} s")
+            },
+        ],
+    ];
+    println!("against the design of experiments {}:", doe.display());
+    super::print_table(&lines, "  ");
+    Ok(())
+}
