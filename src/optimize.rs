@@ -14,9 +14,10 @@
 
 use crate::analysis::filter::Expr;
 use crate::analysis::nsga2::{
-    initial_population, offspring, rank_and_crowding, survivors, Individual, Settings, Variable,
+    front_summary, initial_population, offspring, rank_and_crowding, survivors, Individual,
+    Settings, Variable,
 };
-use crate::analysis::pareto::{hypervolume, Objective};
+use crate::analysis::pareto::Objective;
 use crate::analysis::summary::{is_metric, summarize, Robust};
 use crate::error::{Error, Result};
 use crate::output::file::ResultFile;
@@ -198,7 +199,8 @@ fn check_problem(problem: &Problem) -> Result<()> {
             )));
         }
     }
-    if !(4..=MAX_POPULATION).contains(&problem.population) || problem.population % 2 != 0 {
+    if !(4..=MAX_POPULATION).contains(&problem.population) || !problem.population.is_multiple_of(2)
+    {
         return Err(cli(format!(
             "argument `--population`: expected an even number from 4 to {MAX_POPULATION}, got {}",
             problem.population
@@ -255,7 +257,10 @@ fn evaluate<O: Observer>(
     observer: &O,
 ) -> Result<Evaluated> {
     let mut study = study.clone();
-    let spec = study.sample.as_mut().expect("an optimised study has factors");
+    let spec = study
+        .sample
+        .as_mut()
+        .expect("an optimised study has factors");
     spec.method = Method::Given;
     spec.given = xs.iter().map(|x| unit_point(vars, x)).collect();
     let plan = Plan::new(study)?;
@@ -285,11 +290,14 @@ fn evaluate<O: Observer>(
     })
 }
 
+/// A design's objectives in minimisation form and its total constraint violation.
+pub type Verdict = (Vec<f64>, f64);
+
 /// Each design of result rows `runs` judged as the optimiser judges it: the summary of its runs
 /// (by `design_id`, in design order), and per design its objectives in minimisation form and
 /// its total violation of the constraints (infinite when a run is not ok). The same for the
 /// optimiser's generations and for a design of experiments of the same problem.
-pub fn judge(runs: &RecordBatch, problem: &Problem) -> Result<(RecordBatch, Vec<(Vec<f64>, f64)>)> {
+pub fn judge(runs: &RecordBatch, problem: &Problem) -> Result<(RecordBatch, Vec<Verdict>)> {
     check_problem(problem)?;
     let table = summarize(runs, &["design_id".to_string()])?;
     let stat = problem.robust.stat();
@@ -319,7 +327,12 @@ pub fn judge(runs: &RecordBatch, problem: &Problem) -> Result<(RecordBatch, Vec<
         if let Some(metric) = f.name().strip_suffix(&format!("_{stat}")) {
             if is_metric(metric) && table.column_by_name(metric).is_none() {
                 fields.push(Field::new(metric, DataType::Float64, true));
-                cols.push(table.column_by_name(f.name()).expect("a field's column").clone());
+                cols.push(
+                    table
+                        .column_by_name(f.name())
+                        .expect("a field's column")
+                        .clone(),
+                );
             }
         }
     }
@@ -378,7 +391,10 @@ fn write_generation(
     let mut cols: Vec<ArrayRef> = vec![Arc::new(UInt32Array::from(vec![generation as u32; n]))];
     fields.extend(table.schema().fields().iter().map(|f| f.as_ref().clone()));
     cols.extend(table.columns().iter().cloned());
-    let violation: Vec<f64> = individuals.iter().map(|i| i.effective_violation()).collect();
+    let violation: Vec<f64> = individuals
+        .iter()
+        .map(|i| i.effective_violation())
+        .collect();
     fields.push(Field::new("violation", DataType::Float64, false));
     cols.push(Arc::new(Float64Array::from(violation.clone())));
     fields.push(Field::new("feasible", DataType::Boolean, false));
@@ -401,32 +417,22 @@ fn write_generation(
     f.finish()
 }
 
-/// The hypervolume of the feasible first front of `pop` against `reference` (minimisation
-/// form), with the sizes of that front and of the feasible set.
-pub fn front_of(pop: &[Individual], reference: Option<&[f64]>) -> (Option<f64>, usize, usize) {
-    let (rank, _) = rank_and_crowding(pop);
-    let front: Vec<&[f64]> = pop
-        .iter()
-        .zip(&rank)
-        .filter(|(p, &r)| r == 1 && p.effective_violation() == 0.0)
-        .map(|(p, _)| p.objectives.as_slice())
-        .collect();
-    let feasible = pop.iter().filter(|p| p.effective_violation() == 0.0).count();
-    let hv = reference.and_then(|r| hypervolume(&front, r));
-    (hv, front.len(), feasible)
-}
-
 /// The default reference: each objective's worst over the feasible designs plus a tenth of its
 /// range (minimisation form); None without a feasible design.
-pub fn default_reference(pop: &[Individual]) -> Option<Vec<f64>> {
-    let feasible: Vec<&Individual> = pop.iter().filter(|p| p.effective_violation() == 0.0).collect();
+fn default_reference(pop: &[Individual]) -> Option<Vec<f64>> {
+    let feasible: Vec<&Individual> = pop
+        .iter()
+        .filter(|p| p.effective_violation() == 0.0)
+        .collect();
     let k = feasible.first()?.objectives.len();
     Some(
         (0..k)
             .map(|m| {
-                let (lo, hi) = feasible.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                    (lo.min(p.objectives[m]), hi.max(p.objectives[m]))
-                });
+                let (lo, hi) = feasible
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                        (lo.min(p.objectives[m]), hi.max(p.objectives[m]))
+                    });
                 hi + 0.1 * (hi - lo)
             })
             .collect(),
@@ -438,9 +444,15 @@ fn read_checkpoint(dir: &Path) -> Result<Option<Checkpoint>> {
     let path = dir.join(CHECKPOINT);
     match std::fs::read(&path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(Error::input(&path, format!("cannot read the checkpoint: {e}"))),
+        Err(e) => Err(Error::input(
+            &path,
+            format!("cannot read the checkpoint: {e}"),
+        )),
         Ok(bytes) => serde_json::from_slice(&bytes).map(Some).map_err(|e| {
-            Error::input(&path, format!("not an optimisation checkpoint of this version: {e}"))
+            Error::input(
+                &path,
+                format!("not an optimisation checkpoint of this version: {e}"),
+            )
         }),
     }
 }
@@ -480,13 +492,21 @@ pub fn optimize<O: Observer>(
     }
     let mut outputs = Outputs::of_plan(&probe);
     let dir = outputs.dir(dir, "argument `-o`")?;
-    std::fs::create_dir_all(&dir)
-        .map_err(|e| Error::input(&dir, format!("argument `-o`: cannot create the directory: {e}")))?;
+    std::fs::create_dir_all(&dir).map_err(|e| {
+        Error::input(
+            &dir,
+            format!("argument `-o`: cannot create the directory: {e}"),
+        )
+    })?;
     let mut setup = Setup {
         version: env!("CARGO_PKG_VERSION").into(),
         study: study.info.name.clone(),
         study_sha256: crate::output::dataset::sha256_hex(study.text.as_bytes()),
-        objectives: problem.objectives.iter().map(|o| (o.column.clone(), o.maximize)).collect(),
+        objectives: problem
+            .objectives
+            .iter()
+            .map(|o| (o.column.clone(), o.maximize))
+            .collect(),
         constraints: problem.constraints.clone(),
         robust: problem.robust.stat().into(),
         population: problem.population,
@@ -533,7 +553,8 @@ pub fn optimize<O: Observer>(
     };
     let settings = Settings::new(problem.population);
     let mut history: Vec<Generation> = Vec::new();
-    let (mut rng, mut population, mut evaluations, mut reference_min, mut next) = match &checkpoint {
+    let (mut rng, mut population, mut evaluations, mut reference_min, mut next) = match &checkpoint
+    {
         Some(c) => {
             for h in &c.history {
                 let g = Generation {
@@ -572,10 +593,16 @@ pub fn optimize<O: Observer>(
             )
         }
         None => (
-            SplitMix64(crate::terrain::realisation_seed(study.info.seed, u64::MAX - 1)),
+            SplitMix64(crate::terrain::realisation_seed(
+                study.info.seed,
+                u64::MAX - 1,
+            )),
             Vec::new(),
             0,
-            problem.reference.as_ref().map(|r| minimised(&problem.objectives, r)),
+            problem
+                .reference
+                .as_ref()
+                .map(|r| minimised(&problem.objectives, r)),
             0,
         ),
     };
@@ -611,7 +638,8 @@ pub fn optimize<O: Observer>(
             .enumerate()
             .map(|(d, i)| (i, next, d as u64))
             .collect();
-        let combined: Vec<(Individual, usize, u64)> = population.iter().cloned().chain(children).collect();
+        let combined: Vec<(Individual, usize, u64)> =
+            population.iter().cloned().chain(children).collect();
         let all: Vec<Individual> = combined.iter().map(|(i, _, _)| i.clone()).collect();
         let (rank, crowding) = rank_and_crowding(&all);
         let keep = survivors(&all, problem.population);
@@ -634,7 +662,7 @@ pub fn optimize<O: Observer>(
         if reference_min.is_none() {
             reference_min = default_reference(&members);
         }
-        let (hv, front, feasible) = front_of(&members, reference_min.as_deref());
+        let (hv, front, feasible) = front_summary(&members, reference_min.as_deref());
         let g = Generation {
             generation: next,
             evaluations,
@@ -673,7 +701,11 @@ pub fn optimize<O: Observer>(
                 .collect(),
         };
         let text = serde_json::to_string_pretty(&c).map_err(|e| Error::Run(e.to_string()))?;
-        write_atomic(&Target::File(dir.join(CHECKPOINT)), text.as_bytes(), "the checkpoint")?;
+        write_atomic(
+            &Target::File(dir.join(CHECKPOINT)),
+            text.as_bytes(),
+            "the checkpoint",
+        )?;
         report(&g);
         next += 1;
     }
@@ -690,7 +722,11 @@ pub fn optimize<O: Observer>(
 
 /// The final population's feasible first front: its rows from the generation tables, with the
 /// rank and crowding of the final population; written to `path`.
-fn write_front(dir: &Path, path: &Path, population: &[(Individual, usize, u64)]) -> Result<RecordBatch> {
+fn write_front(
+    dir: &Path,
+    path: &Path,
+    population: &[(Individual, usize, u64)],
+) -> Result<RecordBatch> {
     let members: Vec<Individual> = population.iter().map(|(i, _, _)| i.clone()).collect();
     let (rank, crowding) = rank_and_crowding(&members);
     let mut rows: Vec<(usize, u64, f64)> = population
@@ -699,12 +735,15 @@ fn write_front(dir: &Path, path: &Path, population: &[(Individual, usize, u64)])
         .filter(|((i, _, _), (&r, _))| r == 1 && i.effective_violation() == 0.0)
         .map(|((_, g, d), (_, &c))| (*g, *d, c))
         .collect();
-    rows.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+    rows.sort_by_key(|r| (r.0, r.1));
     rows.dedup_by(|a, b| (a.0, a.1) == (b.0, b.1));
     let mut parts = Vec::new();
     for (g, d, c) in &rows {
         let t = read_generation(&dir.join(format!("generation-{g:04}.arrow")))?;
-        let ids = t.column_by_name("design_id").expect("design table").as_primitive::<UInt64Type>();
+        let ids = t
+            .column_by_name("design_id")
+            .expect("design table")
+            .as_primitive::<UInt64Type>();
         let i = (0..t.num_rows())
             .find(|&i| ids.value(i) == *d)
             .ok_or_else(|| Error::Run(format!("generation {g} has no design {d}")))?;
@@ -722,7 +761,8 @@ fn write_front(dir: &Path, path: &Path, population: &[(Individual, usize, u64)])
         Some(p) => p.schema(),
         None => read_generation(&dir.join("generation-0000.arrow"))?.schema(),
     };
-    let front = arrow::compute::concat_batches(&schema, &parts).map_err(|e| Error::Run(e.to_string()))?;
+    let front =
+        arrow::compute::concat_batches(&schema, &parts).map_err(|e| Error::Run(e.to_string()))?;
     let mut f = ResultFile::create(&Target::File(path.to_path_buf()), &front.schema())?;
     f.write(&front)?;
     f.finish()?;

@@ -503,18 +503,24 @@ fn draw_bar_panel(
         let colour = PALETTE[s % PALETTE.len()];
         let top = |r: usize| row_y(r) + 0.4 - s as f64 * height;
         chart
-            .draw_series(bars.iter().enumerate().filter(|(_, b)| b.value.is_finite()).map(
-                |(r, b)| {
-                    Rectangle::new(
-                        [(0.0, top(r)), (b.value, top(r) - height)],
-                        colour.mix(0.8).filled(),
-                    )
-                },
-            ))
+            .draw_series(
+                bars.iter()
+                    .enumerate()
+                    .filter(|(_, b)| b.value.is_finite())
+                    .map(|(r, b)| {
+                        Rectangle::new(
+                            [(0.0, top(r)), (b.value, top(r) - height)],
+                            colour.mix(0.8).filled(),
+                        )
+                    }),
+            )
             .map_err(|e| e.to_string())?
             .label(*name)
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], colour.filled()));
-        let whiskers = bars.iter().enumerate().filter(|(_, b)| b.low.is_finite() && b.high.is_finite());
+        let whiskers = bars
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.low.is_finite() && b.high.is_finite());
         for (r, b) in whiskers {
             let y = top(r) - height / 2.0;
             let cap = height / 4.0;
@@ -524,18 +530,23 @@ fn draw_bar_panel(
                 vec![(b.high, y - cap), (b.high, y + cap)],
             ];
             chart
-                .draw_series(lines.into_iter().map(|l| PathElement::new(l, BLACK.stroke_width(1))))
+                .draw_series(
+                    lines
+                        .into_iter()
+                        .map(|l| PathElement::new(l, BLACK.stroke_width(1))),
+                )
                 .map_err(|e| e.to_string())?;
         }
     }
     let x_left = chart.x_range().start;
-    let style = ("sans-serif", 14)
-        .into_font()
-        .color(&BLACK)
-        .pos(plotters::style::text_anchor::Pos::new(
-            plotters::style::text_anchor::HPos::Right,
-            plotters::style::text_anchor::VPos::Center,
-        ));
+    let style =
+        ("sans-serif", 14)
+            .into_font()
+            .color(&BLACK)
+            .pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Right,
+                plotters::style::text_anchor::VPos::Center,
+            ));
     for (r, label) in panel.labels.iter().enumerate() {
         let (px, py) = chart.backend_coord(&(x_left, row_y(r)));
         root.draw(&Text::new(label.clone(), (px - 8, py), style.clone()))

@@ -107,7 +107,11 @@ fn check(problem: &Zdt) {
         100.0 * relative_error,
     );
     // A finite population cannot beat the continuous front.
-    assert!(measured < problem.true_hypervolume, "{}: {measured}", problem.name);
+    assert!(
+        measured < problem.true_hypervolume,
+        "{}: {measured}",
+        problem.name
+    );
 }
 
 #[test]

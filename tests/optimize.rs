@@ -16,7 +16,12 @@ fn written(dir: &Path) -> Vec<(String, Vec<u8>)> {
             let n = p.file_name().unwrap().to_string_lossy().into_owned();
             !n.starts_with('.') && !n.ends_with(".run.json")
         })
-        .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap()))
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
         .collect();
     out.sort();
     out
@@ -26,7 +31,10 @@ fn written(dir: &Path) -> Vec<(String, Vec<u8>)> {
 fn small_study(dir: &Path) -> String {
     let text = std::fs::read_to_string(study("optimize_skyhook.toml")).unwrap();
     let small = text
-        .replace("\"terrain.class\" = [\"D\", \"E\", \"F\"]", "\"terrain.class\" = [\"D\", \"F\"]")
+        .replace(
+            "\"terrain.class\" = [\"D\", \"E\", \"F\"]",
+            "\"terrain.class\" = [\"D\", \"F\"]",
+        )
         .replace("count = 4096", "count = 64");
     assert_ne!(small, text);
     let path = dir.join("small_optimize.toml");
@@ -36,9 +44,23 @@ fn small_study(dir: &Path) -> String {
 
 fn optimize_args<'a>(study: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     let mut args = vec![
-        "optimize", study, "-o", out, "--backend", "cpu", "-q", "--minimize", "accel_rms_mps2",
-        "--minimize", "sws_range_m", "--where", "sws_used_fraction < 1", "--population", "8",
-        "--generations", "4",
+        "optimize",
+        study,
+        "-o",
+        out,
+        "--backend",
+        "cpu",
+        "-q",
+        "--minimize",
+        "accel_rms_mps2",
+        "--minimize",
+        "sws_range_m",
+        "--where",
+        "sws_used_fraction < 1",
+        "--population",
+        "8",
+        "--generations",
+        "4",
     ];
     args.extend_from_slice(extra);
     args
@@ -54,9 +76,27 @@ fn the_front_reaches_the_design_of_experiments_with_a_tenth_of_its_evaluations()
     run_ok(&["run", &s, "-o", &doe, "--backend", "cpu", "-q"]);
     // The optimiser, as the study's header and the README give it: 40 × (1 + 9) = 400 designs.
     let out = run_ok(&[
-        "optimize", &s, "-o", &opt, "--backend", "cpu", "-q", "--minimize", "accel_rms_mps2",
-        "--minimize", "sws_range_m", "--where", "sws_used_fraction < 1", "--population", "40",
-        "--generations", "9", "--reference", "3.92,0.194", "--compare", &doe,
+        "optimize",
+        &s,
+        "-o",
+        &opt,
+        "--backend",
+        "cpu",
+        "-q",
+        "--minimize",
+        "accel_rms_mps2",
+        "--minimize",
+        "sws_range_m",
+        "--where",
+        "sws_used_fraction < 1",
+        "--population",
+        "40",
+        "--generations",
+        "9",
+        "--reference",
+        "3.92,0.194",
+        "--compare",
+        &doe,
     ]);
     let printed = String::from_utf8_lossy(&out.stdout).into_owned();
     eprintln!("{printed}");
@@ -71,12 +111,17 @@ fn the_front_reaches_the_design_of_experiments_with_a_tenth_of_its_evaluations()
     };
     let doe_row = row("design of experiments");
     let opt_row = row("NSGA-II");
-    let (doe_evaluations, doe_hv): (f64, f64) = (doe_row[3].parse().unwrap(), doe_row[4].parse().unwrap());
-    let (opt_evaluations, opt_hv): (f64, f64) = (opt_row[1].parse().unwrap(), opt_row[4].parse().unwrap());
+    let (doe_evaluations, doe_hv): (f64, f64) =
+        (doe_row[3].parse().unwrap(), doe_row[4].parse().unwrap());
+    let (opt_evaluations, opt_hv): (f64, f64) =
+        (opt_row[1].parse().unwrap(), opt_row[4].parse().unwrap());
     assert_eq!(doe_evaluations, 4096.0);
     assert_eq!(opt_evaluations, 400.0);
     assert!(opt_evaluations <= 0.1 * doe_evaluations);
-    assert!(opt_hv >= 0.99 * doe_hv, "optimiser {opt_hv} against the design of experiments {doe_hv}");
+    assert!(
+        opt_hv >= 0.99 * doe_hv,
+        "optimiser {opt_hv} against the design of experiments {doe_hv}"
+    );
     let front = common::table(&Path::new(&opt).join("front.arrow"));
     assert!(front.num_rows() > 1);
     for name in ["hypervolume.svg", "front.svg"] {
@@ -94,10 +139,16 @@ fn a_resumed_optimisation_writes_the_bytes_of_an_uninterrupted_one() {
     let whole_files = written(Path::new(&whole));
     let names: Vec<&str> = whole_files.iter().map(|(n, _)| n.as_str()).collect();
     assert!(names.contains(&"checkpoint.json") && names.contains(&"front.arrow"));
-    assert!(names.contains(&"generation-0004.arrow") && names.contains(&"generation-0004.runs.arrow"));
+    assert!(
+        names.contains(&"generation-0004.arrow") && names.contains(&"generation-0004.runs.arrow")
+    );
     // Other threads and batches: the same bytes.
     let other = format!("{}/other/", dir.path().display());
-    run_ok(&optimize_args(&s, &other, &["--threads", "1", "--batch-runs", "5"]));
+    run_ok(&optimize_args(
+        &s,
+        &other,
+        &["--threads", "1", "--batch-runs", "5"],
+    ));
     assert_eq!(written(Path::new(&other)), whole_files);
     // Killed (SIGKILL) once its first generation is checkpointed, then resumed.
     let killed = format!("{}/killed/", dir.path().display());
@@ -125,7 +176,11 @@ fn a_resumed_optimisation_writes_the_bytes_of_an_uninterrupted_one() {
     run_ok(&optimize_args(&s, &killed, &["--resume"]));
     assert_eq!(written(Path::new(&killed)), whole_files);
     // A resume asking for another optimisation is refused, naming the checkpoint.
-    let other = hydrogas(&optimize_args(&s, &killed, &["--resume", "--robust", "worst"]));
+    let other = hydrogas(&optimize_args(
+        &s,
+        &killed,
+        &["--resume", "--robust", "worst"],
+    ));
     assert_eq!(other.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&other.stderr).contains("checkpoint.json"));
 }
@@ -144,19 +199,31 @@ fn generations_record_every_design_with_rank_crowding_and_survival() {
         let runs = common::table(&Path::new(&out).join(format!("generation-{g:04}.runs.arrow")));
         assert_eq!(runs.num_rows(), 8 * 2);
         let feasible = t.column_by_name("feasible").unwrap();
-        let feasible = feasible.as_any().downcast_ref::<arrow::array::BooleanArray>().unwrap();
+        let feasible = feasible
+            .as_any()
+            .downcast_ref::<arrow::array::BooleanArray>()
+            .unwrap();
         let sws = common::f64_col(&t, "sws_range_m_mean");
         let violation = common::f64_col(&t, "violation");
         for i in 0..8 {
-            assert_eq!(feasible.value(i), sws.value(i) < 0.17 && common::f64_col(&t, "sws_used_fraction_mean").value(i) < 1.0);
+            assert_eq!(
+                feasible.value(i),
+                sws.value(i) < 0.17 && common::f64_col(&t, "sws_used_fraction_mean").value(i) < 1.0
+            );
             assert_eq!(violation.value(i) == 0.0, feasible.value(i));
         }
         let survived = t.column_by_name("survived").unwrap();
-        let survived = survived.as_any().downcast_ref::<arrow::array::BooleanArray>().unwrap();
+        let survived = survived
+            .as_any()
+            .downcast_ref::<arrow::array::BooleanArray>()
+            .unwrap();
         survivors += (0..8).filter(|&i| survived.value(i)).count();
         assert!(common::u32_col(&t, "rank").iter().all(|r| r.unwrap() >= 1));
     }
-    assert!(survivors >= 8, "the final population came from some generation");
+    assert!(
+        survivors >= 8,
+        "the final population came from some generation"
+    );
     let front = common::table(&Path::new(&out).join("front.arrow"));
     let sws = common::f64_col(&front, "sws_range_m_mean");
     assert!((0..front.num_rows()).all(|i| sws.value(i) < 0.17));
@@ -189,11 +256,18 @@ fn optimize_refuses_what_it_cannot_do() {
     let r = hydrogas(&optimize_args(&s, &d("foreign"), &[]));
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("notes.txt"));
-    assert_eq!(std::fs::read_to_string(dir.path().join("foreign/notes.txt")).unwrap(), "mine");
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("foreign/notes.txt")).unwrap(),
+        "mine"
+    );
     // A swept design parameter would be held fixed by the optimiser.
     let text = std::fs::read_to_string(&s).unwrap();
     let swept = d("swept.toml");
-    std::fs::write(&swept, text.replace("[sweep]\n", "[sweep]\n\"control.pid.kd\" = [0.0, 0.01]\n")).unwrap();
+    std::fs::write(
+        &swept,
+        text.replace("[sweep]\n", "[sweep]\n\"control.pid.kd\" = [0.0, 0.01]\n"),
+    )
+    .unwrap();
     let r = hydrogas(&optimize_args(&swept, &d("y"), &[]));
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("sweep.\"control.pid.kd\""));

@@ -53,7 +53,11 @@ fn ishigami_analytic() -> ([f64; 3], [f64; 3], f64) {
     let v2 = a * a / 8.0;
     let v13 = 8.0 * b * b * PI.powi(8) / 225.0;
     let v = v1 + v2 + v13;
-    ([v1 / v, v2 / v, 0.0], [(v1 + v13) / v, v2 / v, v13 / v], v13 / v)
+    (
+        [v1 / v, v2 / v, 0.0],
+        [(v1 + v13) / v, v2 / v, v13 / v],
+        v13 / v,
+    )
 }
 
 fn ishigami_spec(n: usize, second_order: bool) -> SampleSpec {
@@ -67,7 +71,11 @@ fn ishigami_spec(n: usize, second_order: bool) -> SampleSpec {
 fn analytic_ishigami_indices_are_the_published_ones() {
     // The values (Saltelli et al. 2008, Table 4.4, to three places).
     let (s1, st, _) = ishigami_analytic();
-    for (x, want) in s1.iter().chain(&st).zip([0.314, 0.442, 0.0, 0.558, 0.442, 0.244]) {
+    for (x, want) in s1
+        .iter()
+        .chain(&st)
+        .zip([0.314, 0.442, 0.0, 0.558, 0.442, 0.244])
+    {
         assert!((x - want).abs() < 6e-4, "{x} against {want}");
     }
 }
@@ -98,7 +106,10 @@ fn sobol_indices_of_ishigami_within_0_02_at_n_2_13() {
             assert_eq!(pairs, [(0, 1), (0, 2), (1, 2)]);
             // The interaction of x1 and x3 only; second-order estimates are noisier.
             for ((_, e), want) in r.second.iter().zip([0.0, s13, 0.0]) {
-                eprintln!("S2 {:.4} (analytic {want:.4}) [{:.4}, {:.4}]", e.value, e.low, e.high);
+                eprintln!(
+                    "S2 {:.4} (analytic {want:.4}) [{:.4}, {:.4}]",
+                    e.value, e.low, e.high
+                );
                 assert!((e.value - want).abs() < 0.03, "{} against {want}", e.value);
             }
         } else {
@@ -150,7 +161,9 @@ fn saltelli_points_are_a_b_and_a_with_one_column_of_b() {
         // A's rows are the first three dimensions of a scrambled Sobol' sequence: each of the
         // 16 strata [k/16, (k+1)/16) of every column holds one point.
         for d in 0..3 {
-            let mut strata: Vec<usize> = (0..16).map(|j| (s.unit(j * block, d) * 16.0) as usize).collect();
+            let mut strata: Vec<usize> = (0..16)
+                .map(|j| (s.unit(j * block, d) * 16.0) as usize)
+                .collect();
             strata.sort();
             assert_eq!(strata, (0..16).collect::<Vec<_>>());
         }
@@ -177,7 +190,8 @@ fn morris_trajectories_move_one_factor_by_delta_on_the_grid() {
             let mut moved = [false; 5];
             for step in 0..5 {
                 let (a, b) = (t * 6 + step, t * 6 + step + 1);
-                let changed: Vec<usize> = (0..5).filter(|&d| s.unit(a, d) != s.unit(b, d)).collect();
+                let changed: Vec<usize> =
+                    (0..5).filter(|&d| s.unit(a, d) != s.unit(b, d)).collect();
                 assert_eq!(changed.len(), 1, "one factor per step");
                 let d = changed[0];
                 assert!(!moved[d], "each factor moves once");
@@ -187,7 +201,9 @@ fn morris_trajectories_move_one_factor_by_delta_on_the_grid() {
             for p in t * 6..t * 6 + 6 {
                 for d in 0..5 {
                     let level = s.unit(p, d) * (levels - 1) as f64;
-                    assert!((level - level.round()).abs() < 1e-9 && (0.0..=1.0).contains(&s.unit(p, d)));
+                    assert!(
+                        (level - level.round()).abs() < 1e-9 && (0.0..=1.0).contains(&s.unit(p, d))
+                    );
                 }
             }
         }
@@ -214,12 +230,20 @@ fn morris_mu_star_of_a_linear_function_is_its_coefficients_times_the_range() {
     for i in 0..4 {
         let want = coefficients[i] * ranges[i];
         let tol = 1e-9 * (1.0 + want.abs()) + 1e-9 * 101.0;
-        assert!((e.mu_star[i].value - want.abs()).abs() < tol, "μ* {i}: {} against {}", e.mu_star[i].value, want.abs());
+        assert!(
+            (e.mu_star[i].value - want.abs()).abs() < tol,
+            "μ* {i}: {} against {}",
+            e.mu_star[i].value,
+            want.abs()
+        );
         assert!((e.mu[i] - want).abs() < tol, "μ {i}");
         assert!(e.sigma[i] < tol, "σ {i}: {}", e.sigma[i]);
     }
     // A nonlinear factor spreads its effects: σ > 0, and μ* ≥ |μ|.
-    let y2: Vec<f64> = design(&spec, 1991).iter().map(|x| x[0] * x[0] + x[1]).collect();
+    let y2: Vec<f64> = design(&spec, 1991)
+        .iter()
+        .map(|x| x[0] * x[0] + x[1])
+        .collect();
     let e2 = morris_effects(&y2, 4, &unit, &BOOT).unwrap();
     assert!(e2.sigma[0] > 0.1 && e2.mu_star[0].value >= e2.mu[0].abs());
     assert!(e2.mu_star[2].value == 0.0);
@@ -231,14 +255,35 @@ fn sensitivity_designs_refuse_what_they_cannot_place() {
     for (text, key) in [
         ("method = \"saltelli\"\n", "sample.count"),
         ("method = \"saltelli\"\ncount = 1\n", "sample.count"),
-        ("method = \"saltelli\"\ncount = 8\nlevels = 4\n", "sample.levels"),
-        ("method = \"saltelli\"\ncount = 8\nsecond_order = 1\n", "sample.second_order"),
-        ("method = \"saltelli\"\ncount = 8\nsecond_order = true\n", "sample.second_order"),
+        (
+            "method = \"saltelli\"\ncount = 8\nlevels = 4\n",
+            "sample.levels",
+        ),
+        (
+            "method = \"saltelli\"\ncount = 8\nsecond_order = 1\n",
+            "sample.second_order",
+        ),
+        (
+            "method = \"saltelli\"\ncount = 8\nsecond_order = true\n",
+            "sample.second_order",
+        ),
         ("method = \"morris\"\nlevels = 4\n", "sample.trajectories"),
-        ("method = \"morris\"\ntrajectories = 4\nlevels = 5\n", "sample.levels"),
-        ("method = \"morris\"\ntrajectories = 4\ncount = 5\n", "sample.count"),
-        ("method = \"lhs\"\ncount = 4\ntrajectories = 5\n", "sample.trajectories"),
-        ("method = \"lhs\"\ncount = 4\nsecond_order = true\n", "sample.second_order"),
+        (
+            "method = \"morris\"\ntrajectories = 4\nlevels = 5\n",
+            "sample.levels",
+        ),
+        (
+            "method = \"morris\"\ntrajectories = 4\ncount = 5\n",
+            "sample.count",
+        ),
+        (
+            "method = \"lhs\"\ncount = 4\ntrajectories = 5\n",
+            "sample.trajectories",
+        ),
+        (
+            "method = \"lhs\"\ncount = 4\nsecond_order = true\n",
+            "sample.second_order",
+        ),
     ] {
         let e = spec_err(&format!("[sample]\n{text}{u}"));
         assert!(e.contains(key), "{text}: {e}");
@@ -248,10 +293,14 @@ fn sensitivity_designs_refuse_what_they_cannot_place() {
     let many: String = (0..51)
         .map(|i| format!("x{i} = {{ distribution = \"uniform\", min = 0, max = 1 }}\n"))
         .collect();
-    let e = spec_err(&format!("[sample]\nmethod = \"saltelli\"\ncount = 4\n[sample.factors]\n{many}"));
+    let e = spec_err(&format!(
+        "[sample]\nmethod = \"saltelli\"\ncount = 4\n[sample.factors]\n{many}"
+    ));
     assert!(e.contains("at most 50"), "{e}");
     // The count of points is checked before anything is made.
-    let e = spec_err(&format!("[sample]\nmethod = \"saltelli\"\ncount = 2_000_000_000\n{u}"));
+    let e = spec_err(&format!(
+        "[sample]\nmethod = \"saltelli\"\ncount = 2_000_000_000\n{u}"
+    ));
     assert!(e.contains("sample.count"), "{e}");
 }
 
@@ -277,8 +326,21 @@ fn small_study(dir: &std::path::Path, method: &str) -> String {
 
 fn sensitivity(study: &str, out: &str, indices: &str, extra: &[&str]) -> std::process::Output {
     let mut args = vec![
-        "sensitivity", study, "-o", out, "--backend", "cpu", "-q", "--metric", "accel_rms_mps2",
-        "--metric", "sws_range_m", "--indices", indices, "--bootstrap", "100",
+        "sensitivity",
+        study,
+        "-o",
+        out,
+        "--backend",
+        "cpu",
+        "-q",
+        "--metric",
+        "accel_rms_mps2",
+        "--metric",
+        "sws_range_m",
+        "--indices",
+        indices,
+        "--bootstrap",
+        "100",
     ];
     args.extend_from_slice(extra);
     run_ok(&args)
@@ -290,34 +352,74 @@ fn sensitivity_command_writes_runs_indices_and_chart_the_same_whatever_the_shard
     let d = |n: &str| dir.path().join(n).display().to_string();
     let study = small_study(dir.path(), "saltelli");
     // One process, one result file.
-    let out = sensitivity(&study, &d("one.arrow"), &d("one_indices.arrow"), &["--plot", &d("one.svg")]);
+    let out = sensitivity(
+        &study,
+        &d("one.arrow"),
+        &d("one_indices.arrow"),
+        &["--plot", &d("one.svg")],
+    );
     let printed = String::from_utf8_lossy(&out.stdout);
-    assert!(printed.contains("accel_rms_mps2 (mean over terrain cases and speeds), 8 rows used"), "{printed}");
+    assert!(
+        printed.contains("accel_rms_mps2 (mean over terrain cases and speeds), 8 rows used"),
+        "{printed}"
+    );
     let runs = table(std::path::Path::new(&d("one.arrow")));
     assert_eq!(runs.num_rows(), 8 * 8 * 2);
     let t = table(std::path::Path::new(&d("one_indices.arrow")));
     // Two metrics × (3 S1 + 3 ST + 3 S2).
     assert_eq!(t.num_rows(), 2 * 9);
     let index = str_col(&t, "index");
-    assert_eq!((0..t.num_rows()).filter(|&i| index.value(i) == "S2").count(), 6);
+    assert_eq!(
+        (0..t.num_rows())
+            .filter(|&i| index.value(i) == "S2")
+            .count(),
+        6
+    );
     let svg = std::fs::read_to_string(d("one.svg")).unwrap();
     roxmltree::Document::parse(&svg).expect("the chart is well-formed SVG");
     assert!(svg.contains("suspension.damper.valve_area_max_m2") && svg.contains("ST"));
     // Two shards of a dataset, one thread, small batches: the first shard alone computes no
     // indices; the second finds the runs whole and computes them, byte for byte the same.
     let runs_dir = format!("{}/", d("runs"));
-    let shard0 = sensitivity(&study, &runs_dir, &d("shard.arrow"), &["--shard", "0/2", "--part-runs", "16", "--threads", "1", "--batch-runs", "7"]);
+    let shard0 = sensitivity(
+        &study,
+        &runs_dir,
+        &d("shard.arrow"),
+        &[
+            "--shard",
+            "0/2",
+            "--part-runs",
+            "16",
+            "--threads",
+            "1",
+            "--batch-runs",
+            "7",
+        ],
+    );
     assert!(String::from_utf8_lossy(&shard0.stderr).contains("the indices need them all"));
     assert!(!std::path::Path::new(&d("shard.arrow")).exists());
-    sensitivity(&study, &runs_dir, &d("shard.arrow"), &["--shard", "1/2", "--part-runs", "16"]);
+    sensitivity(
+        &study,
+        &runs_dir,
+        &d("shard.arrow"),
+        &["--shard", "1/2", "--part-runs", "16"],
+    );
     assert_eq!(
         std::fs::read(d("one_indices.arrow")).unwrap(),
         std::fs::read(d("shard.arrow")).unwrap(),
         "shards give the indices of one process"
     );
     // A resume finds every part whole, runs nothing and writes the same indices again.
-    sensitivity(&study, &runs_dir, &d("resumed.arrow"), &["--resume", "--shard", "0/2", "--part-runs", "16"]);
-    assert_eq!(std::fs::read(d("one_indices.arrow")).unwrap(), std::fs::read(d("resumed.arrow")).unwrap());
+    sensitivity(
+        &study,
+        &runs_dir,
+        &d("resumed.arrow"),
+        &["--resume", "--shard", "0/2", "--part-runs", "16"],
+    );
+    assert_eq!(
+        std::fs::read(d("one_indices.arrow")).unwrap(),
+        std::fs::read(d("resumed.arrow")).unwrap()
+    );
 }
 
 #[test]
@@ -325,9 +427,17 @@ fn morris_command_ranks_by_mu_star() {
     let dir = tempfile::tempdir().unwrap();
     let d = |n: &str| dir.path().join(n).display().to_string();
     let study = small_study(dir.path(), "morris");
-    let out = sensitivity(&study, &d("m.arrow"), &d("m_indices.arrow"), &["--robust", "worst", "--plot", &d("m.svg")]);
+    let out = sensitivity(
+        &study,
+        &d("m.arrow"),
+        &d("m_indices.arrow"),
+        &["--robust", "worst", "--plot", &d("m.svg")],
+    );
     let printed = String::from_utf8_lossy(&out.stdout);
-    assert!(printed.contains("(worst over terrain cases and speeds), 6 trajectories used"), "{printed}");
+    assert!(
+        printed.contains("(worst over terrain cases and speeds), 6 trajectories used"),
+        "{printed}"
+    );
     let t = table(std::path::Path::new(&d("m_indices.arrow")));
     assert_eq!(t.num_rows(), 2 * 3 * 3);
     let index = str_col(&t, "index");
@@ -351,13 +461,33 @@ fn sensitivity_refuses_a_study_or_arguments_it_cannot_analyse() {
     let study = small_study(dir.path(), "saltelli");
     let text = std::fs::read_to_string(&study).unwrap();
     let variants = [
-        ("lhs.toml", text.replace("method = \"saltelli\"\ncount = 8\nsecond_order = true", "method = \"lhs\"\ncount = 8"), "sample.method"),
-        ("swept.toml", text.replace("[sweep]\n", "[sweep]\n\"control.pid.kp\" = [1.0, 2.0]\n"), "sweep.\"control.pid.kp\""),
+        (
+            "lhs.toml",
+            text.replace(
+                "method = \"saltelli\"\ncount = 8\nsecond_order = true",
+                "method = \"lhs\"\ncount = 8",
+            ),
+            "sample.method",
+        ),
+        (
+            "swept.toml",
+            text.replace("[sweep]\n", "[sweep]\n\"control.pid.kp\" = [1.0, 2.0]\n"),
+            "sweep.\"control.pid.kp\"",
+        ),
     ];
     for (name, body, key) in variants {
         let path = d(name);
         std::fs::write(&path, body).unwrap();
-        let out = hydrogas(&["sensitivity", &path, "-o", &d("x.arrow"), "--metric", "accel_rms_mps2", "--indices", &d("i.arrow")]);
+        let out = hydrogas(&[
+            "sensitivity",
+            &path,
+            "-o",
+            &d("x.arrow"),
+            "--metric",
+            "accel_rms_mps2",
+            "--indices",
+            &d("i.arrow"),
+        ]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{err}");
         assert!(err.contains(key) && err.contains(name), "{err}");
@@ -365,9 +495,18 @@ fn sensitivity_refuses_a_study_or_arguments_it_cannot_analyse() {
     }
     for (args, key) in [
         (vec!["--metric", "design_id"], "--metric"),
-        (vec!["--metric", "accel_rms_mps2", "--confidence", "1.5"], "--confidence"),
-        (vec!["--metric", "accel_rms_mps2", "--bootstrap", "1000000"], "--bootstrap"),
-        (vec!["--metric", "accel_rms_mps2", "--indices", &study], "--indices"),
+        (
+            vec!["--metric", "accel_rms_mps2", "--confidence", "1.5"],
+            "--confidence",
+        ),
+        (
+            vec!["--metric", "accel_rms_mps2", "--bootstrap", "1000000"],
+            "--bootstrap",
+        ),
+        (
+            vec!["--metric", "accel_rms_mps2", "--indices", &study],
+            "--indices",
+        ),
     ] {
         let (indices, output) = (d("j.arrow"), d("y.arrow"));
         let mut all = vec!["sensitivity", &study, "-o", &output];

@@ -596,4 +596,43 @@ mod tests {
         let e = Expr::parse("`not` == 1 or `and` < 2").unwrap();
         assert_eq!(e.columns(), ["not", "and"]);
     }
+
+    #[test]
+    fn a_failed_constraint_counts_by_how_far_it_fails() {
+        let t = batch();
+        let a = |text: &str| Expr::parse(text).unwrap().violation(&t).unwrap();
+        let rows = Expr::parse("a < 0.5").unwrap().rows(&t).unwrap();
+        let v = a("a < 0.5");
+        assert_eq!(v[1], 1.0, "1 fails a < 0.5 by 0.5, a relative 1");
+        for (i, (&pass, &x)) in rows.iter().zip(&v).enumerate() {
+            assert_eq!(pass, x == 0.0, "row {i}");
+        }
+        let column = t.column(0).as_primitive::<Float64Type>().clone();
+        for (i, &x) in v.iter().enumerate() {
+            if column.is_null(i) {
+                assert_eq!(x, f64::INFINITY);
+            } else if column.value(i) >= 0.5 {
+                assert_eq!(x, ((column.value(i) - 0.5) / 0.5).max(f64::EPSILON));
+            }
+        }
+        // `and` adds, `or` takes the least, text and `not` count one.
+        let and = a("a < 0.5 and a > 0.5");
+        let or = a("a < 0.5 or a > 0.5");
+        let (lt, gt) = (a("a < 0.5"), a("a > 0.5"));
+        for i in 0..t.num_rows() {
+            assert_eq!(and[i], lt[i] + gt[i]);
+            assert_eq!(or[i], lt[i].min(gt[i]));
+        }
+        assert!(a("s == \"no such text\"")
+            .iter()
+            .all(|&x| x == 1.0 || x == 0.0));
+        assert!(a("not a < 1e300").iter().all(|&x| x == 1.0 || x == 0.0));
+        // A comparison with zero is scaled by one.
+        let z = a("a <= 0");
+        for (i, &x) in z.iter().enumerate() {
+            if column.is_valid(i) && column.value(i) > 0.0 {
+                assert_eq!(x, column.value(i).max(f64::EPSILON));
+            }
+        }
+    }
 }

@@ -7,7 +7,7 @@
 //! [`SplitMix64`] in a fixed order, so the result depends only on the inputs and the
 //! generator's state (its public `u64`, which is how a caller checkpoints a run).
 
-use crate::analysis::pareto::{crowding_distance, dominates, hypervolume};
+use crate::analysis::pareto::{crowding_distance, dominates, fronts_by, hypervolume};
 use crate::terrain::SplitMix64;
 
 /// A design variable.
@@ -108,48 +108,25 @@ pub fn constrained_dominates(a: &Individual, b: &Individual) -> bool {
 /// violation, whose objectives may be non-finite, so its crowding is set to 0 (selection among
 /// them then falls to the tournament's coin and to index order in [`survivors`]).
 pub fn rank_and_crowding(pop: &[Individual]) -> (Vec<u32>, Vec<f64>) {
-    let n = pop.len();
-    let mut dominated_by: Vec<Vec<usize>> = vec![Vec::new(); n];
-    let mut dominator_count = vec![0usize; n];
-    for i in 0..n {
-        for j in i + 1..n {
-            if constrained_dominates(&pop[i], &pop[j]) {
-                dominated_by[i].push(j);
-                dominator_count[j] += 1;
-            } else if constrained_dominates(&pop[j], &pop[i]) {
-                dominated_by[j].push(i);
-                dominator_count[i] += 1;
-            }
-        }
+    let rank = fronts_by(pop.len(), |i, j| constrained_dominates(&pop[i], &pop[j]));
+    let mut crowding = vec![0.0; pop.len()];
+    let mut fronts: Vec<Vec<usize>> =
+        vec![Vec::new(); rank.iter().copied().max().unwrap_or(0) as usize];
+    // Members of each front in index order, so that crowding ties resolve the same way.
+    for (i, &r) in rank.iter().enumerate() {
+        fronts[r as usize - 1].push(i);
     }
-    let mut rank = vec![0u32; n];
-    let mut crowding = vec![0.0; n];
-    let mut front: Vec<usize> = (0..n).filter(|&i| dominator_count[i] == 0).collect();
-    let mut r = 1;
-    while !front.is_empty() {
-        let mut next = Vec::new();
-        for &i in &front {
-            rank[i] = r;
-            for &j in &dominated_by[i] {
-                dominator_count[j] -= 1;
-                if dominator_count[j] == 0 {
-                    next.push(j);
-                }
-            }
+    for front in fronts
+        .iter()
+        .filter(|f| pop[f[0]].effective_violation() == 0.0)
+    {
+        let objectives: Vec<&[f64]> = front
+            .iter()
+            .map(|&i| pop[i].objectives.as_slice())
+            .collect();
+        for (&i, d) in front.iter().zip(crowding_distance(&objectives)) {
+            crowding[i] = d;
         }
-        // Index order, so that crowding ties resolve the same way whatever the sort's history.
-        front.sort_unstable();
-        if pop[front[0]].effective_violation() == 0.0 {
-            let objectives: Vec<&[f64]> = front
-                .iter()
-                .map(|&i| pop[i].objectives.as_slice())
-                .collect();
-            for (&i, d) in front.iter().zip(crowding_distance(&objectives)) {
-                crowding[i] = d;
-            }
-        }
-        front = next;
-        r += 1;
     }
     (rank, crowding)
 }
@@ -276,6 +253,13 @@ pub fn survivors(combined: &[Individual], n: usize) -> Vec<usize> {
 /// Hypervolume (pareto::hypervolume: 2 or 3 objectives, else None) dominated by the feasible
 /// rank-1 members of `pop` and bounded by `reference`; Some(0) when no member is feasible.
 pub fn front_hypervolume(pop: &[Individual], reference: &[f64]) -> Option<f64> {
+    front_summary(pop, Some(reference)).0
+}
+
+/// The hypervolume of the feasible first front of `pop` against `reference` (None without a
+/// reference, or for more than three objectives), the size of that front and the number of
+/// feasible members.
+pub fn front_summary(pop: &[Individual], reference: Option<&[f64]>) -> (Option<f64>, usize, usize) {
     let (rank, _) = rank_and_crowding(pop);
     let front: Vec<&[f64]> = pop
         .iter()
@@ -283,7 +267,15 @@ pub fn front_hypervolume(pop: &[Individual], reference: &[f64]) -> Option<f64> {
         .filter(|(p, &r)| r == 1 && p.effective_violation() == 0.0)
         .map(|(p, _)| p.objectives.as_slice())
         .collect();
-    hypervolume(&front, reference)
+    let feasible = pop
+        .iter()
+        .filter(|p| p.effective_violation() == 0.0)
+        .count();
+    (
+        reference.and_then(|r| hypervolume(&front, r)),
+        front.len(),
+        feasible,
+    )
 }
 
 /// Binary tournament under the crowded-comparison operator (Deb et al. 2002, §III-B): two

@@ -58,27 +58,37 @@ fn ranks_2d<P: AsRef<[f64]>>(points: &[P], finite: &[usize], rank: &mut [u32]) {
 }
 
 fn ranks_deb<P: AsRef<[f64]>>(points: &[P], finite: &[usize], rank: &mut [u32]) {
-    let n = finite.len();
+    let r = fronts_by(finite.len(), |i, j| {
+        dominates(points[finite[i]].as_ref(), points[finite[j]].as_ref())
+    });
+    for (&i, r) in finite.iter().zip(r) {
+        rank[i] = r;
+    }
+}
+
+/// Deb's fast non-dominated sort (Deb et al. 2002, §III-A, O(N²) comparisons) of `n` members
+/// under `dominates(i, j)`: each member's front, 1 for the members nothing dominates.
+pub fn fronts_by(n: usize, dominates: impl Fn(usize, usize) -> bool) -> Vec<u32> {
     let mut dominated: Vec<Vec<usize>> = vec![Vec::new(); n];
     let mut count = vec![0usize; n];
     for i in 0..n {
         for j in i + 1..n {
-            let (a, b) = (points[finite[i]].as_ref(), points[finite[j]].as_ref());
-            if dominates(a, b) {
+            if dominates(i, j) {
                 dominated[i].push(j);
                 count[j] += 1;
-            } else if dominates(b, a) {
+            } else if dominates(j, i) {
                 dominated[j].push(i);
                 count[i] += 1;
             }
         }
     }
+    let mut rank = vec![0u32; n];
     let mut front: Vec<usize> = (0..n).filter(|&i| count[i] == 0).collect();
     let mut r = 1;
     while !front.is_empty() {
         let mut next = Vec::new();
         for &i in &front {
-            rank[finite[i]] = r;
+            rank[i] = r;
             for &j in &dominated[i] {
                 count[j] -= 1;
                 if count[j] == 0 {
@@ -89,6 +99,7 @@ fn ranks_deb<P: AsRef<[f64]>>(points: &[P], finite: &[usize], rank: &mut [u32]) 
         front = next;
         r += 1;
     }
+    rank
 }
 
 /// Crowding distance of each member of one front (Deb et al. 2002): the sum over objectives of

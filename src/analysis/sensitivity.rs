@@ -148,7 +148,11 @@ fn sobol_point(rows: &[Row], pick: &[usize], k: usize) -> SobolPoint {
 fn resamples(n: usize, b: &Bootstrap) -> Vec<Vec<usize>> {
     let mut rng = SplitMix64(b.seed);
     (0..b.resamples)
-        .map(|_| (0..n).map(|_| (rng.next_u64() % n as u64) as usize).collect())
+        .map(|_| {
+            (0..n)
+                .map(|_| (rng.next_u64() % n as u64) as usize)
+                .collect()
+        })
         .collect()
 }
 
@@ -214,7 +218,11 @@ pub fn sobol_indices(
         total: with_intervals(&total, &part(|d| &d.1), bootstrap.confidence),
         second: pairs
             .into_iter()
-            .zip(with_intervals(&second, &part(|d| &d.2), bootstrap.confidence))
+            .zip(with_intervals(
+                &second,
+                &part(|d| &d.2),
+                bootstrap.confidence,
+            ))
             .collect(),
         rows: rows.len(),
         rows_left_out,
@@ -287,9 +295,7 @@ pub fn morris_effects(
         .map(|i| effects.iter().map(|e| e[i]).sum::<f64>() / n)
         .collect();
     let sigma = (0..k)
-        .map(|i| {
-            (effects.iter().map(|e| (e[i] - mu[i]).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-        })
+        .map(|i| (effects.iter().map(|e| (e[i] - mu[i]).powi(2)).sum::<f64>() / (n - 1.0)).sqrt())
         .collect();
     let draws: Vec<Vec<f64>> = resamples(effects.len(), bootstrap)
         .iter()

@@ -50,7 +50,10 @@ pub fn check(study_path: &Path, precision: Precision, threads: Option<usize>) ->
             ),
             _ => String::new(),
         };
-        println!("sample     {points} points by {}{how}", spec.method.as_str());
+        println!(
+            "sample     {points} points by {}{how}",
+            spec.method.as_str()
+        );
         // Sobol' points (Saltelli's rows too) fill every dyadic stratum at powers of two.
         let base = match spec.method {
             Method::Sobol => Some(points),

@@ -4,11 +4,11 @@
 //! (hypervolume against evaluations).
 
 use super::run::{EngineArgs, Printer};
+use hydrogas::analysis::nsga2::{front_summary, Individual};
 use hydrogas::analysis::pareto::Objective;
 use hydrogas::analysis::summary::{cell, is_factor, Robust};
 use hydrogas::error::Result;
-use hydrogas::analysis::nsga2::Individual;
-use hydrogas::optimize::{front_of, judge, optimize as run_optimizer, Generation, Problem};
+use hydrogas::optimize::{judge, optimize as run_optimizer, Generation, Problem};
 use hydrogas::output::file::Format;
 use hydrogas::output::target::Target;
 use hydrogas::plot::{front_chart, line_chart, write_svg, FrontGroup, Series};
@@ -82,7 +82,15 @@ pub fn optimize(a: &Args) -> Result<()> {
             }
         );
     };
-    let outcome = run_optimizer(&study, &problem, &options, a.output, a.resume, &printer, &mut report)?;
+    let outcome = run_optimizer(
+        &study,
+        &problem,
+        &options,
+        a.output,
+        a.resume,
+        &printer,
+        &mut report,
+    )?;
     let dir = outcome
         .front_path
         .parent()
@@ -157,18 +165,27 @@ pub fn optimize(a: &Args) -> Result<()> {
         let cloud = evaluated_points(&dir, &x, &y)?;
         let pick = |t: &arrow::record_batch::RecordBatch| -> Vec<(f64, f64)> {
             let col = |n: &str| {
-                t.column_by_name(n)
-                    .and_then(|c| c.as_any().downcast_ref::<arrow::array::Float64Array>().cloned())
+                t.column_by_name(n).and_then(|c| {
+                    c.as_any()
+                        .downcast_ref::<arrow::array::Float64Array>()
+                        .cloned()
+                })
             };
             match (col(&x), col(&y)) {
-                (Some(a), Some(b)) => (0..t.num_rows()).map(|i| (a.value(i), b.value(i))).collect(),
+                (Some(a), Some(b)) => (0..t.num_rows())
+                    .map(|i| (a.value(i), b.value(i)))
+                    .collect(),
                 _ => Vec::new(),
             }
         };
         let mut line = pick(front);
         line.sort_by(|p, q| p.0.total_cmp(&q.0));
         let svg = front_chart(
-            &format!("{}: NSGA-II front ({} designs evaluated)", study.info.name, cloud.len()),
+            &format!(
+                "{}: NSGA-II front ({} designs evaluated)",
+                study.info.name,
+                cloud.len()
+            ),
             &x,
             &y,
             &cloud,
@@ -213,8 +230,11 @@ fn evaluated_points(dir: &Path, x: &str, y: &str) -> Result<Vec<(f64, f64)>> {
     for p in names {
         for b in hydrogas::output::file::read_batches(&p)? {
             let col = |n: &str| {
-                b.column_by_name(n)
-                    .and_then(|c| c.as_any().downcast_ref::<arrow::array::Float64Array>().cloned())
+                b.column_by_name(n).and_then(|c| {
+                    c.as_any()
+                        .downcast_ref::<arrow::array::Float64Array>()
+                        .cloned()
+                })
             };
             if let (Some(a), Some(c)) = (col(x), col(y)) {
                 out.extend((0..b.num_rows()).map(|i| (a.value(i), c.value(i))));
@@ -237,11 +257,13 @@ fn compare(doe: &Path, problem: &Problem, outcome: &hydrogas::optimize::Outcome)
             violation,
         })
         .collect();
-    let reference = outcome
-        .reference
-        .as_ref()
-        .map(|r| r.iter().zip(&problem.objectives).map(|(x, o)| if o.maximize { -x } else { *x }).collect::<Vec<f64>>());
-    let (doe_hv, doe_front, _) = front_of(&designs, reference.as_deref());
+    let reference = outcome.reference.as_ref().map(|r| {
+        r.iter()
+            .zip(&problem.objectives)
+            .map(|(x, o)| if o.maximize { -x } else { *x })
+            .collect::<Vec<f64>>()
+    });
+    let (doe_hv, doe_front, _) = front_summary(&designs, reference.as_deref());
     let last = outcome.history.last();
     let evaluations = last.map_or(0, |g| g.evaluations);
     let hv = last.and_then(|g| g.hypervolume);
@@ -257,7 +279,13 @@ fn compare(doe: &Path, problem: &Problem, outcome: &hydrogas::optimize::Outcome)
         _ => String::new(),
     };
     let lines = vec![
-        vec!["".into(), "designs evaluated".into(), "hypervolume".into(), "front".into(), "time".into()],
+        vec![
+            "".into(),
+            "designs evaluated".into(),
+            "hypervolume".into(),
+            "front".into(),
+            "time".into(),
+        ],
         vec![
             "design of experiments".into(),
             designs.len().to_string(),

@@ -116,7 +116,7 @@ pub fn sensitivity(a: &Args) -> Result<()> {
     let keep = |c: &str| {
         ["run_id", "design_id", "status"].contains(&c) || a.metrics.iter().any(|m| m == c)
     };
-    let (table, _) = super::read_results(&[summary.output.clone()], keep)?;
+    let (table, _) = super::read_results(std::slice::from_ref(&summary.output), keep)?;
     if table.num_rows() as u64 != plan.runs() {
         eprintln!(
             "{} of the design's {} runs are in {}; the indices need them all: run the other shards, then `hydrogas sensitivity` again with `--resume`",
@@ -252,20 +252,26 @@ fn index_table(
         })))
     };
     let count = |f: fn(&IndexRow) -> usize| -> ArrayRef {
-        Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| f(r) as u64)))
+        Arc::new(UInt64Array::from_iter_values(
+            rows.iter().map(|r| f(r) as u64),
+        ))
     };
     let statistic = a.robust.stat().to_string();
     let columns: Vec<(&str, ArrayRef)> = vec![
         ("metric", text(|r| r.metric.clone())),
         (
             "statistic",
-            Arc::new(StringArray::from_iter_values(rows.iter().map(|_| &statistic))),
+            Arc::new(StringArray::from_iter_values(
+                rows.iter().map(|_| &statistic),
+            )),
         ),
         ("index", text(|r| r.index.to_string())),
         ("factor", text(|r| r.factor.clone())),
         (
             "factor_2",
-            Arc::new(StringArray::from_iter(rows.iter().map(|r| r.factor_2.clone()))),
+            Arc::new(StringArray::from_iter(
+                rows.iter().map(|r| r.factor_2.clone()),
+            )),
         ),
         ("value", number(|e| e.value)),
         ("low", number(|e| e.low)),
@@ -291,12 +297,15 @@ fn index_table(
     let fields: Vec<Field> = columns
         .iter()
         .map(|(name, c)| {
-            Field::new(*name, c.data_type().clone(), c.null_count() > 0 || *name == "factor_2")
+            Field::new(
+                *name,
+                c.data_type().clone(),
+                c.null_count() > 0 || *name == "factor_2",
+            )
         })
         .collect();
-    let schema = Schema::new(fields).with_metadata(
-        [("hydrogas.sensitivity".to_string(), settings.to_string())].into(),
-    );
+    let schema = Schema::new(fields)
+        .with_metadata([("hydrogas.sensitivity".to_string(), settings.to_string())].into());
     arrow::record_batch::RecordBatch::try_new(
         Arc::new(schema),
         columns.into_iter().map(|(_, c)| c).collect(),
@@ -322,8 +331,9 @@ fn ranked<'r>(rows: &'r [IndexRow], metric: &str, key: &str) -> Vec<&'r IndexRow
 
 /// The index `index` of `factor` for `metric`.
 fn find<'r>(rows: &'r [IndexRow], metric: &str, index: &str, factor: &str) -> Option<&'r IndexRow> {
-    rows.iter()
-        .find(|r| r.metric == metric && r.index == index && r.factor == factor && r.factor_2.is_none())
+    rows.iter().find(|r| {
+        r.metric == metric && r.index == index && r.factor == factor && r.factor_2.is_none()
+    })
 }
 
 /// The indices the table and chart show per factor: (ranking key, the others).
@@ -367,11 +377,16 @@ fn print_indices(rows: &[IndexRow], spec: &SampleSpec, a: &Args) {
         for r in &order {
             let mut line = vec![terminal_safe(&r.factor).into_owned()];
             for &c in columns {
-                line.push(find(rows, m, c, &r.factor).map_or("-".into(), |x| estimate_cell(&x.estimate)));
+                line.push(
+                    find(rows, m, c, &r.factor).map_or("-".into(), |x| estimate_cell(&x.estimate)),
+                );
             }
             lines.push(line);
         }
-        let pairs: Vec<&IndexRow> = rows.iter().filter(|r| r.metric == *m && r.index == "S2").collect();
+        let pairs: Vec<&IndexRow> = rows
+            .iter()
+            .filter(|r| r.metric == *m && r.index == "S2")
+            .collect();
         for r in pairs {
             lines.push(vec![
                 format!(
@@ -419,15 +434,24 @@ fn chart(rows: &[IndexRow], spec: &SampleSpec, a: &Args, study: &str) -> Result<
             drawn
                 .iter()
                 .map(|&c| {
-                    let bars = order.iter().map(|r| bar(find(rows, m, c, &r.factor))).collect();
+                    let bars = order
+                        .iter()
+                        .map(|r| bar(find(rows, m, c, &r.factor)))
+                        .collect();
                     (if c == "mu_star" { "μ*" } else { c }, bars)
                 })
                 .collect::<Vec<_>>(),
         );
     }
     let x_label = match spec.method {
-        Method::Saltelli => format!("Sobol' index ({:.0} % bootstrap interval)", 100.0 * a.confidence),
-        _ => format!("μ*, the metric's units per factor range ({:.0} % interval)", 100.0 * a.confidence),
+        Method::Saltelli => format!(
+            "Sobol' index ({:.0} % bootstrap interval)",
+            100.0 * a.confidence
+        ),
+        _ => format!(
+            "μ*, the metric's units per factor range ({:.0} % interval)",
+            100.0 * a.confidence
+        ),
     };
     let panels: Vec<BarPanel> = (0..a.metrics.len())
         .map(|i| BarPanel {
@@ -441,7 +465,11 @@ fn chart(rows: &[IndexRow], spec: &SampleSpec, a: &Args, study: &str) -> Result<
         &format!(
             "{}: {} sensitivity",
             study,
-            if spec.method == Method::Saltelli { "Sobol'" } else { "Morris" }
+            if spec.method == Method::Saltelli {
+                "Sobol'"
+            } else {
+                "Morris"
+            }
         ),
         &panels,
     )

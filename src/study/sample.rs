@@ -605,10 +605,9 @@ pub fn parse(table: &toml::Table) -> Result<SampleSpec, String> {
     };
     let (count, levels) = match method {
         Method::Grid => (0, int("levels", 1)?.unwrap_or(0)),
-        Method::Random | Method::Lhs | Method::Sobol => (
-            need("count", "the number of points", int("count", 1)?)?,
-            0,
-        ),
+        Method::Random | Method::Lhs | Method::Sobol => {
+            (need("count", "the number of points", int("count", 1)?)?, 0)
+        }
         // The estimators' variances and the bootstrap need at least two rows.
         Method::Saltelli => (
             need("count", "the rows N of matrices A and B", int("count", 2)?)?,
@@ -653,7 +652,9 @@ pub fn parse(table: &toml::Table) -> Result<SampleSpec, String> {
         ));
     }
     if second_order && factors_table.len() < 2 {
-        return Err("key `sample.second_order`: second-order indices need at least two factors".into());
+        return Err(
+            "key `sample.second_order`: second-order indices need at least two factors".into(),
+        );
     }
     let mut factors = Vec::new();
     for (path, v) in factors_table {
