@@ -474,22 +474,8 @@ pub fn optimize<O: Observer>(
         Error::input(file, "key `sample.factors`: the optimiser varies a study's [sample.factors]; expected a [sample] block")
     })?;
     let vars = variables(spec, file)?;
-    // The designs' other axes would be held fixed by the optimiser: refused, as in sensitivity.
     let probe = Plan::new(study.clone())?;
-    if let Some(axis) = probe
-        .design_axes
-        .iter()
-        .find(|a| !spec.factors.iter().any(|f| f.path == a.name))
-    {
-        return Err(Error::input(
-            file,
-            format!(
-                "key `{}`: the optimiser varies only [sample.factors] (terrain and speed may be swept); make `{}` a factor or give it one value",
-                if axis.name == "variant" { "variant".to_string() } else { format!("sweep.\"{}\"", axis.name) },
-                axis.name
-            ),
-        ));
-    }
+    probe.only_sampled_designs("the optimiser")?;
     let mut outputs = Outputs::of_plan(&probe);
     let dir = outputs.dir(dir, "argument `-o`")?;
     std::fs::create_dir_all(&dir).map_err(|e| {

@@ -257,6 +257,23 @@ pub struct Objective {
     pub maximize: bool,
 }
 
+impl Objective {
+    /// The objectives of `--minimize` and `--maximize` columns, in that order.
+    pub fn from_args(minimize: &[String], maximize: &[String]) -> Vec<Objective> {
+        let objective = |maximize: bool| {
+            move |c: &String| Objective {
+                column: c.clone(),
+                maximize,
+            }
+        };
+        minimize
+            .iter()
+            .map(objective(false))
+            .chain(maximize.iter().map(objective(true)))
+            .collect()
+    }
+}
+
 /// One group's front (all rows when there is no `--by`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrontSummary {

@@ -36,18 +36,7 @@ fn hv_label(hv: Option<f64>) -> String {
 }
 
 pub fn optimize(a: &Args) -> Result<()> {
-    let objectives: Vec<Objective> = a
-        .minimize
-        .iter()
-        .map(|c| Objective {
-            column: c.clone(),
-            maximize: false,
-        })
-        .chain(a.maximize.iter().map(|c| Objective {
-            column: c.clone(),
-            maximize: true,
-        }))
-        .collect();
+    let objectives: Vec<Objective> = Objective::from_args(a.minimize, a.maximize);
     let problem = Problem {
         objectives: objectives.clone(),
         constraints: a.constraints.to_vec(),

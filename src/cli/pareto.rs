@@ -42,18 +42,7 @@ fn carried(name: &str) -> bool {
 }
 
 pub fn pareto(a: Args) -> Result<()> {
-    let mut objectives: Vec<Objective> = a
-        .minimize
-        .iter()
-        .map(|c| Objective {
-            column: c.clone(),
-            maximize: false,
-        })
-        .chain(a.maximize.iter().map(|c| Objective {
-            column: c.clone(),
-            maximize: true,
-        }))
-        .collect();
+    let mut objectives: Vec<Objective> = Objective::from_args(a.minimize, a.maximize);
     if objectives.len() < 2 {
         return Err(cli(
             "arguments `--minimize`/`--maximize`: expected at least two objectives".into(),

@@ -67,20 +67,7 @@ fn design_spec(plan: &Plan) -> Result<&SampleSpec> {
                 "key `sample.method`: a sensitivity analysis needs a design made for it: expected \"saltelli\" (Sobol' indices) or \"morris\" (elementary effects)",
             )
         })?;
-    if let Some(axis) = plan
-        .design_axes
-        .iter()
-        .find(|a| !spec.factors.iter().any(|f| f.path == a.name))
-    {
-        return Err(Error::input(
-            file,
-            format!(
-                "key `{}`: a sensitivity design varies only its [sample.factors] (terrain and speed may be swept); make `{}` a factor or give it one value",
-                if axis.name == "variant" { "variant".to_string() } else { format!("sweep.\"{}\"", axis.name) },
-                axis.name
-            ),
-        ));
-    }
+    plan.only_sampled_designs("a sensitivity design")?;
     Ok(spec)
 }
 

@@ -857,6 +857,32 @@ impl Plan {
         m
     }
 
+    /// Refuses a plan whose designs vary anything but its `[sample.factors]` (a variant or a
+    /// swept design parameter), for `what` (a sensitivity design, the optimiser) that varies
+    /// the factors alone; terrain and speed axes are allowed.
+    pub fn only_sampled_designs(&self, what: &str) -> Result<()> {
+        let factors = self
+            .study
+            .sample
+            .as_ref()
+            .map_or(&[][..], |s| &s.factors[..]);
+        match self
+            .design_axes
+            .iter()
+            .find(|a| !factors.iter().any(|f| f.path == a.name))
+        {
+            None => Ok(()),
+            Some(axis) => Err(Error::input(
+                &self.study.path,
+                format!(
+                    "key `{}`: {what} varies only the study's [sample.factors] (terrain and speed may be swept); make `{}` a factor or give it one value",
+                    axis_key(&axis.name),
+                    axis.name
+                ),
+            )),
+        }
+    }
+
     /// The vehicle model every run of the plan integrates.
     pub fn model(&self) -> ModelKind {
         self.study.info.model
