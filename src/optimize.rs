@@ -10,7 +10,9 @@
 //! over its runs with the generation, violation, rank, crowding and whether it survived), a
 //! checkpoint after each generation (`checkpoint.json`, the population and the generator's
 //! state, floats as their bits) and at the end the front (`front.arrow`). A resumed run starts
-//! from the checkpoint and writes the same bytes as an uninterrupted one.
+//! from the checkpoint and writes the same bytes as an uninterrupted one; it may ask for more
+//! generations than the run it continues (nothing before a generation depends on how many
+//! follow).
 
 use crate::analysis::filter::Expr;
 use crate::analysis::nsga2::{
@@ -115,10 +117,12 @@ struct Setup {
     constraints: Vec<String>,
     robust: String,
     population: usize,
-    generations: usize,
     reference: Option<Vec<u64>>,
     precision: String,
     adapter: String,
+    /// The files the runs read (measured profiles, a boundary table), by name, with the SHA-256
+    /// of their bytes.
+    inputs: std::collections::BTreeMap<String, String>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -254,6 +258,7 @@ fn evaluate<O: Observer>(
     options: &RunOptions,
     dir: &Path,
     generation: usize,
+    inputs: &std::collections::BTreeMap<String, String>,
     observer: &O,
 ) -> Result<Evaluated> {
     let mut study = study.clone();
@@ -264,6 +269,11 @@ fn evaluate<O: Observer>(
     spec.method = Method::Given;
     spec.given = xs.iter().map(|x| unit_point(vars, x)).collect();
     let plan = Plan::new(study)?;
+    if plan_inputs(&plan)? != *inputs {
+        return Err(Error::Run(format!(
+            "generation {generation}: a file the study reads (a measured profile or a boundary table) has changed since the optimisation began; restore it, or start the optimisation again in another directory"
+        )));
+    }
     let runs_path = dir.join(format!("generation-{generation:04}.runs.arrow"));
     let summary = run_study(&plan, options, &Sink::File(runs_path.clone()), observer)?;
     if let Some(stop) = summary.stopped {
@@ -418,7 +428,8 @@ fn write_generation(
 }
 
 /// The default reference: each objective's worst over the feasible designs plus a tenth of its
-/// range (minimisation form); None without a feasible design.
+/// range, or 1e-9 of its size where that is more (minimisation form); None without a feasible
+/// design.
 fn default_reference(pop: &[Individual]) -> Option<Vec<f64>> {
     let feasible: Vec<&Individual> = pop
         .iter()
@@ -433,10 +444,25 @@ fn default_reference(pop: &[Individual]) -> Option<Vec<f64>> {
                     .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
                         (lo.min(p.objectives[m]), hi.max(p.objectives[m]))
                     });
-                hi + 0.1 * (hi - lo)
+                // At least a sliver beyond a constant objective, so its front has a volume.
+                hi + (0.1 * (hi - lo)).max(1e-9 * hi.abs().max(1.0))
             })
             .collect(),
     )
+}
+
+/// The files `plan` read, by name, with the SHA-256 of their bytes (its identity's inputs).
+fn plan_inputs(plan: &Plan) -> Result<std::collections::BTreeMap<String, String>> {
+    let id = crate::output::dataset::Identity::of(
+        plan,
+        "",
+        "",
+        None,
+        crate::output::file::Format::Arrow,
+    )?;
+    let mut inputs = id.terrain_inputs;
+    inputs.extend(id.exposure_inputs);
+    Ok(inputs)
 }
 
 /// Reads the checkpoint of `dir`, if any; a damaged one is an error naming it.
@@ -476,6 +502,19 @@ pub fn optimize<O: Observer>(
     let vars = variables(spec, file)?;
     let probe = Plan::new(study.clone())?;
     probe.only_sampled_designs("the optimiser")?;
+    let lim = &study.limits;
+    let cases = probe.terrains.len() as u64 * probe.speeds_kmh.len() as u64;
+    let population = problem.population as u64;
+    if population > lim.max_designs || population.saturating_mul(cases) > lim.max_runs {
+        return Err(Error::Input {
+            file: "command line".into(),
+            message: format!(
+                "argument `--population`: a generation of {population} designs over the study's {cases} terrain cases and speeds exceeds its `[limits]` (max_designs {}, max_runs {}); expected fewer designs or higher limits",
+                lim.max_designs, lim.max_runs
+            ),
+        });
+    }
+    let inputs = plan_inputs(&probe)?;
     let mut outputs = Outputs::of_plan(&probe);
     let dir = outputs.dir(dir, "argument `-o`")?;
     std::fs::create_dir_all(&dir).map_err(|e| {
@@ -496,10 +535,10 @@ pub fn optimize<O: Observer>(
         constraints: problem.constraints.clone(),
         robust: problem.robust.stat().into(),
         population: problem.population,
-        generations: problem.generations,
         reference: problem.reference.as_deref().map(bits),
         precision: options.precision.as_str().into(),
         adapter: String::new(),
+        inputs: inputs.clone(),
     };
     let checkpoint = read_checkpoint(&dir)?;
     let checkpoint = match (checkpoint, resume) {
@@ -514,12 +553,27 @@ pub fn optimize<O: Observer>(
                 .map_err(|e| Error::input(&dir, format!("cannot list the directory: {e}")))?
                 .filter_map(|e| e.ok())
                 .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| !(n.starts_with("generation-") || n.starts_with("front.") || n.starts_with(".")))
+                .filter(|n| {
+                    !(n.starts_with("generation-")
+                        || n.starts_with("front.")
+                        || n == "hypervolume.svg"
+                        || n.starts_with('.'))
+                })
                 .collect();
             if let Some(s) = strays.first() {
                 return Err(Error::input(
                     &dir,
                     format!("argument `-o`: holds `{s}`, which no optimisation wrote; expected an empty or new directory"),
+                ));
+            }
+            let earlier = std::fs::read_dir(&dir)
+                .map_err(|e| Error::input(&dir, format!("cannot list the directory: {e}")))?
+                .filter_map(|e| e.ok())
+                .any(|e| e.file_name().to_string_lossy().starts_with("generation-"));
+            if earlier && !resume {
+                return Err(Error::input(
+                    &dir,
+                    "argument `-o`: holds the generations of an optimisation stopped before its first checkpoint; give `--resume` to start it again there, or another directory",
                 ));
             }
             None
@@ -530,8 +584,20 @@ pub fn optimize<O: Observer>(
             if asked != c.setup {
                 return Err(Error::input(
                     &dir.join(CHECKPOINT),
-                    "`--resume`: the checkpoint is of another optimisation (study text, objectives, constraints, robust statistic, population, generations, reference, precision or version differ); expected the same arguments as the run it continues",
+                    "`--resume`: the checkpoint is of another optimisation (study text, input files, objectives, constraints, robust statistic, population, reference, precision or version differ); expected the same arguments as the run it continues",
                 ));
+            }
+            // Nothing before a generation depends on how many follow: more may be asked for.
+            if problem.generations < c.generation {
+                return Err(Error::Input {
+                    file: "command line".into(),
+                    message: format!(
+                        "argument `--generations`: the checkpoint in {} has finished generation {}; expected at least {} to resume it",
+                        dir.display(),
+                        c.generation,
+                        c.generation
+                    ),
+                });
             }
             setup.adapter = c.setup.adapter.clone();
             Some(c)
@@ -607,7 +673,9 @@ pub fn optimize<O: Observer>(
             let (rank, crowding) = rank_and_crowding(&parents);
             offspring(&parents, &rank, &crowding, &vars, &settings, &mut rng)
         };
-        let e = evaluate(study, &vars, &xs, problem, options, &dir, next, observer)?;
+        let e = evaluate(
+            study, &vars, &xs, problem, options, &dir, next, &inputs, observer,
+        )?;
         if setup.adapter.is_empty() {
             setup.adapter = e.adapter.clone();
         } else if setup.adapter != e.adapter {
@@ -724,24 +792,33 @@ fn write_front(
     rows.sort_by_key(|r| (r.0, r.1));
     rows.dedup_by(|a, b| (a.0, a.1) == (b.0, b.1));
     let mut parts = Vec::new();
+    let mut generation: Option<(usize, RecordBatch)> = None;
     for (g, d, c) in &rows {
-        let t = read_generation(&dir.join(format!("generation-{g:04}.arrow")))?;
+        // Rows come by generation: each generation's table is read once.
+        if generation.as_ref().is_none_or(|(at, _)| at != g) {
+            let t = read_generation(&dir.join(format!("generation-{g:04}.arrow")))?;
+            generation = Some((*g, t));
+        }
+        let t = &generation.as_ref().expect("read above").1;
         let ids = t
             .column_by_name("design_id")
-            .expect("design table")
+            .ok_or_else(|| Error::Run(format!("generation {g}'s table has no design_id")))?
             .as_primitive::<UInt64Type>();
-        let i = (0..t.num_rows())
-            .find(|&i| ids.value(i) == *d)
-            .ok_or_else(|| Error::Run(format!("generation {g} has no design {d}")))?;
-        let mut row = t.slice(i, 1);
+        // Designs are in design_id order, one row each.
+        let i = *d as usize;
+        if i >= t.num_rows() || ids.value(i) != *d {
+            return Err(Error::Run(format!(
+                "generation {g}'s table has no design {d}"
+            )));
+        }
+        let row = t.slice(i, 1);
         let schema = row.schema();
         let mut cols = row.columns().to_vec();
         if let (Ok(ci), Ok(ri)) = (schema.index_of("crowding"), schema.index_of("rank")) {
             cols[ci] = Arc::new(Float64Array::from(vec![*c]));
             cols[ri] = Arc::new(UInt32Array::from(vec![1u32]));
         }
-        row = RecordBatch::try_new(schema, cols).map_err(|e| Error::Run(e.to_string()))?;
-        parts.push(row);
+        parts.push(RecordBatch::try_new(schema, cols).map_err(|e| Error::Run(e.to_string()))?);
     }
     let schema = match parts.first() {
         Some(p) => p.schema(),

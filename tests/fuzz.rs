@@ -9,7 +9,6 @@ use arrow::record_batch::RecordBatch;
 use hydrogas::analysis::filter::{Expr, MAX_CHARS, MAX_NESTING};
 use hydrogas::error::Error;
 use hydrogas::study::plan::Plan;
-use hydrogas::study::sample::Distribution;
 use hydrogas::study::Study;
 use proptest::prelude::*;
 use proptest::test_runner::Config;
@@ -420,7 +419,8 @@ fn bundled() -> &'static [(PathBuf, String)] {
 /// the plan resolves and linearises every design up front, which is the point of the test but
 /// takes seconds at the study size limits (10^6 designs). Studies bigger than this are parsed
 /// only; the size limits themselves are tested by the bad-input corpus (tests/bad_inputs.rs).
-const PLAN_AT_MOST: u64 = 2000;
+/// The largest bundled study, the design of experiments of `optimize_skyhook.toml`, has 4096.
+const PLAN_AT_MOST: u64 = 4096;
 
 /// An upper estimate of a parsed study's designs and terrain cases, from its axes.
 fn plan_size(study: &Study) -> (u64, u64) {
@@ -443,16 +443,7 @@ fn plan_size(study: &Study) -> (u64, u64) {
     }
     designs = designs.saturating_mul(study.variants.len().max(1) as u64);
     if let Some(s) = &study.sample {
-        let points = if s.count > 0 {
-            s.count as u64
-        } else {
-            s.factors.iter().fold(1u64, |acc, f| {
-                acc.saturating_mul(match &f.distribution {
-                    Distribution::Choice { values } => values.len() as u64,
-                    _ => s.levels as u64,
-                })
-            })
-        };
+        let points = s.points().map_or(u64::MAX, |n| n as u64);
         designs = designs.saturating_mul(points.max(1));
     }
     (designs, terrains)

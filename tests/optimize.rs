@@ -59,9 +59,10 @@ fn optimize_args<'a>(study: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a
         "sws_used_fraction < 1",
         "--population",
         "8",
-        "--generations",
-        "4",
     ];
+    if !extra.contains(&"--generations") {
+        args.extend(["--generations", "4"]);
+    }
     args.extend_from_slice(extra);
     args
 }
@@ -175,6 +176,23 @@ fn a_resumed_optimisation_writes_the_bytes_of_an_uninterrupted_one() {
     // A resume of a finished optimisation changes nothing.
     run_ok(&optimize_args(&s, &killed, &["--resume"]));
     assert_eq!(written(Path::new(&killed)), whole_files);
+    // A resume may ask for more generations: the same bytes as a longer uninterrupted run.
+    let longer = format!("{}/longer/", dir.path().display());
+    run_ok(&optimize_args(&s, &longer, &["--generations", "6"]));
+    run_ok(&optimize_args(
+        &s,
+        &killed,
+        &["--resume", "--generations", "6"],
+    ));
+    assert_eq!(written(Path::new(&killed)), written(Path::new(&longer)));
+    // Fewer than it has finished is refused.
+    let fewer = hydrogas(&optimize_args(
+        &s,
+        &killed,
+        &["--resume", "--generations", "2"],
+    ));
+    assert_eq!(fewer.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&fewer.stderr).contains("--generations"));
     // A resume asking for another optimisation is refused, naming the checkpoint.
     let other = hydrogas(&optimize_args(
         &s,

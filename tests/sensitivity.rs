@@ -500,16 +500,20 @@ fn sensitivity_refuses_a_study_or_arguments_it_cannot_analyse() {
             "--confidence",
         ),
         (
-            vec!["--metric", "accel_rms_mps2", "--bootstrap", "1000000"],
+            vec!["--metric", "accel_rms_mps2", "--bootstrap", "20000"],
             "--bootstrap",
         ),
         (
             vec!["--metric", "accel_rms_mps2", "--indices", &study],
             "--indices",
         ),
+        (vec!["--metric", "accel_rms_mps2", "-o", "/dev/null"], "-o"),
     ] {
         let (indices, output) = (d("j.arrow"), d("y.arrow"));
-        let mut all = vec!["sensitivity", &study, "-o", &output];
+        let mut all = vec!["sensitivity", &study];
+        if !args.contains(&"-o") {
+            all.extend(["-o", &output]);
+        }
         if !args.contains(&"--indices") {
             all.extend(["--indices", &indices]);
         }

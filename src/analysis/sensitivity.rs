@@ -144,14 +144,17 @@ fn sobol_point(rows: &[Row], pick: &[usize], k: usize) -> SobolPoint {
     (first, total, second)
 }
 
-/// Indices of `draws` resamples of `n` items with replacement, each from the same stream.
-fn resamples(n: usize, b: &Bootstrap) -> Vec<Vec<usize>> {
+/// `estimate` of each of the bootstrap's resamples of `n` items drawn with replacement, all
+/// from one stream (one resample's indices held at a time).
+fn bootstrap_estimates<T>(n: usize, b: &Bootstrap, estimate: impl Fn(&[usize]) -> T) -> Vec<T> {
     let mut rng = SplitMix64(b.seed);
+    let mut pick = vec![0; n];
     (0..b.resamples)
         .map(|_| {
-            (0..n)
-                .map(|_| (rng.next_u64() % n as u64) as usize)
-                .collect()
+            for p in pick.iter_mut() {
+                *p = (rng.next_u64() % n as u64) as usize;
+            }
+            estimate(&pick)
         })
         .collect()
 }
@@ -202,10 +205,8 @@ pub fn sobol_indices(
         return None;
     }
     let (first, total, second) = sobol_point(&rows, &all, k);
-    let draws: Vec<SobolPoint> = resamples(rows.len(), bootstrap)
-        .iter()
-        .map(|pick| sobol_point(&rows, pick, k))
-        .collect();
+    let draws: Vec<SobolPoint> =
+        bootstrap_estimates(rows.len(), bootstrap, |pick| sobol_point(&rows, pick, k));
     let part = |f: fn(&SobolPoint) -> &Vec<f64>| -> Vec<Vec<f64>> {
         draws.iter().map(|d| f(d).clone()).collect()
     };
@@ -297,10 +298,7 @@ pub fn morris_effects(
     let sigma = (0..k)
         .map(|i| (effects.iter().map(|e| (e[i] - mu[i]).powi(2)).sum::<f64>() / (n - 1.0)).sqrt())
         .collect();
-    let draws: Vec<Vec<f64>> = resamples(effects.len(), bootstrap)
-        .iter()
-        .map(|pick| mu_star_of(pick))
-        .collect();
+    let draws: Vec<Vec<f64>> = bootstrap_estimates(effects.len(), bootstrap, mu_star_of);
     Some(MorrisEffects {
         mu_star: with_intervals(&mu_star_of(&all), &draws, bootstrap.confidence),
         mu,

@@ -151,7 +151,7 @@ pub fn optimize(a: &Args) -> Result<()> {
             format!("{}_{stat}", objectives[0].column),
             format!("{}_{stat}", objectives[1].column),
         );
-        let cloud = evaluated_points(&dir, &x, &y)?;
+        let cloud = evaluated_points(&dir, outcome.history.len(), &x, &y)?;
         let pick = |t: &arrow::record_batch::RecordBatch| -> Vec<(f64, f64)> {
             let col = |n: &str| {
                 t.column_by_name(n).and_then(|c| {
@@ -201,23 +201,13 @@ pub fn optimize(a: &Args) -> Result<()> {
     Ok(())
 }
 
-/// Every evaluated design's (x, y), from the generation tables in the directory.
-fn evaluated_points(dir: &Path, x: &str, y: &str) -> Result<Vec<(f64, f64)>> {
-    let mut names: Vec<_> = std::fs::read_dir(dir)
-        .map_err(|e| hydrogas::error::Error::input(dir, format!("cannot list: {e}")))?
-        .filter_map(|e| e.ok())
-        .map(|e| e.path())
-        .filter(|p| {
-            p.file_name().is_some_and(|n| {
-                let n = n.to_string_lossy();
-                n.starts_with("generation-") && n.ends_with(".arrow") && !n.ends_with(".runs.arrow")
-            })
-        })
-        .collect();
-    names.sort();
+/// Every evaluated design's (x, y), from the tables of generations 0 to `generations` − 1.
+fn evaluated_points(dir: &Path, generations: usize, x: &str, y: &str) -> Result<Vec<(f64, f64)>> {
     let mut out = Vec::new();
-    for p in names {
-        for b in hydrogas::output::file::read_batches(&p)? {
+    for g in 0..generations {
+        for b in
+            hydrogas::output::file::read_batches(&dir.join(format!("generation-{g:04}.arrow")))?
+        {
             let col = |n: &str| {
                 b.column_by_name(n).and_then(|c| {
                     c.as_any()

@@ -19,8 +19,9 @@ use hydrogas::text::terminal_safe;
 use std::path::Path;
 use std::sync::Arc;
 
-/// Most bootstrap resamples (each is one pass over the design's rows per metric).
-pub const MAX_RESAMPLES: usize = 100_000;
+/// Most bootstrap resamples: each is one pass over the design's rows per metric, and its
+/// estimates (2k + k(k − 1)/2 of them) are kept for the percentiles.
+pub const MAX_RESAMPLES: usize = 10_000;
 
 pub struct Args<'a> {
     pub study: &'a Path,
@@ -90,6 +91,13 @@ pub fn sensitivity(a: &Args) -> Result<()> {
                 "argument `--metric`: expected a metric column (accel_rms_mps2, sws_used_fraction, absorbed_power_w …), got `{m}`"
             )));
         }
+    }
+    if hydrogas::output::target::FileId::of(&a.run.output)
+        == hydrogas::output::target::FileId::of(Path::new("/dev/null"))
+    {
+        return Err(cli(
+            "argument `-o`: the indices are computed from the runs, which /dev/null does not keep; expected a result file or a dataset directory".into(),
+        ));
     }
     let plan = Plan::new(Study::load(a.study)?)?;
     let spec = design_spec(&plan)?.clone();

@@ -2,7 +2,7 @@
 //! set. A run's index fixes its design, terrain and speed, so shards and batches agree.
 
 use super::limits::{self, over, Limits, Size};
-use super::sample::{all_numbers, numbers_or_strings, SampleSpec, Sampler};
+use super::sample::{all_numbers, numbers_or_strings, Method, SampleSpec, Sampler};
 use super::spec::{Model, ModelKind, Samples, Terrain};
 use super::Study;
 use crate::error::{Error, Result};
@@ -749,6 +749,10 @@ impl Plan {
             design_axes.extend(sampled);
         }
         let n_designs = n_designs as usize;
+        let given = study
+            .sample
+            .as_ref()
+            .is_some_and(|s| s.method == Method::Given);
         let mut designs = Vec::with_capacity(n_designs);
         for d in 0..n_designs {
             let mut axis_index = digits(d, &sizes);
@@ -768,6 +772,14 @@ impl Plan {
                 Err(e) => DesignState::Invalid(e.to_string()),
                 Ok(()) => match with_model(model_kind, Linearise(&model)) {
                     Err(e) => DesignState::NoEquilibrium(e.0),
+                    Ok(lin) if given && model.simulation.dt_s > lin.max_stable_dt_s => {
+                        // A program's point (an optimiser's child) is one design, not the
+                        // study: it cannot run, as a design outside its range cannot.
+                        DesignState::Invalid(format!(
+                            "simulation.dt_s = {} is above the stable step of this design, {:.3e} s (2.8/ω of the stiffest mode)",
+                            model.simulation.dt_s, lin.max_stable_dt_s
+                        ))
+                    }
                     Ok(lin) => {
                         if model.simulation.dt_s > lin.max_stable_dt_s {
                             return Err(bad(format!(
@@ -869,7 +881,7 @@ impl Plan {
         match self
             .design_axes
             .iter()
-            .find(|a| !factors.iter().any(|f| f.path == a.name))
+            .find(|a| a.values.len() > 1 && !factors.iter().any(|f| f.path == a.name))
         {
             None => Ok(()),
             Some(axis) => Err(Error::input(

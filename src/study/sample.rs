@@ -348,6 +348,8 @@ pub struct Sampler {
     block: usize,
     /// Given: the points.
     given: Vec<Vec<f64>>,
+    /// Morris: every trajectory's random choices, drawn once.
+    trajectories: Vec<MorrisTrajectory>,
 }
 
 impl Sampler {
@@ -393,7 +395,7 @@ impl Sampler {
                 &sobol::params::JoeKuoD6::minimal(),
             ),
         };
-        Sampler {
+        let mut sampler = Sampler {
             method: spec.method,
             count,
             seed,
@@ -412,7 +414,14 @@ impl Sampler {
                 _ => 0,
             },
             given: spec.given.clone(),
+            trajectories: Vec::new(),
+        };
+        if spec.method == Method::Morris {
+            sampler.trajectories = (0..spec.count)
+                .map(|t| sampler.morris_trajectory(t))
+                .collect();
         }
+        sampler
     }
 
     /// Number of points.
@@ -464,7 +473,7 @@ impl Sampler {
                 self.sobol(row, if from_b { k + d } else { d })
             }
             Method::Morris => {
-                let t = self.morris_trajectory(i / (self.dims + 1));
+                let t = &self.trajectories[i / (self.dims + 1)];
                 let step = i % (self.dims + 1);
                 // Level indices: the start, then Δ = p/2 levels up or down once moved.
                 let half = self.block / 2;
@@ -523,6 +532,7 @@ impl Sampler {
 }
 
 /// One Morris trajectory's random choices, per factor.
+#[derive(Clone, Debug)]
 struct MorrisTrajectory {
     base: Vec<usize>,
     up: Vec<bool>,
