@@ -57,11 +57,11 @@ fn optimize_args<'a>(study: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a
         "sws_range_m",
         "--where",
         "sws_used_fraction < 1",
-        "--population",
-        "8",
     ];
-    if !extra.contains(&"--generations") {
-        args.extend(["--generations", "4"]);
+    for (key, default) in [("--population", "8"), ("--generations", "4")] {
+        if !extra.contains(&key) {
+            args.extend([key, default]);
+        }
     }
     args.extend_from_slice(extra);
     args
@@ -76,29 +76,20 @@ fn the_front_reaches_the_design_of_experiments_with_a_tenth_of_its_evaluations()
     // The dense design of experiments: the study as it stands, 4096 Sobol' designs.
     run_ok(&["run", &s, "-o", &doe, "--backend", "cpu", "-q"]);
     // The optimiser, as the study's header and the README give it: 40 × (1 + 9) = 400 designs.
-    let out = run_ok(&[
-        "optimize",
+    let out = run_ok(&optimize_args(
         &s,
-        "-o",
         &opt,
-        "--backend",
-        "cpu",
-        "-q",
-        "--minimize",
-        "accel_rms_mps2",
-        "--minimize",
-        "sws_range_m",
-        "--where",
-        "sws_used_fraction < 1",
-        "--population",
-        "40",
-        "--generations",
-        "9",
-        "--reference",
-        "3.92,0.194",
-        "--compare",
-        &doe,
-    ]);
+        &[
+            "--population",
+            "40",
+            "--generations",
+            "9",
+            "--reference",
+            "3.92,0.194",
+            "--compare",
+            &doe,
+        ],
+    ));
     let printed = String::from_utf8_lossy(&out.stdout).into_owned();
     eprintln!("{printed}");
     let row = |name: &str| -> Vec<String> {

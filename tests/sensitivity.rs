@@ -524,3 +524,50 @@ fn sensitivity_refuses_a_study_or_arguments_it_cannot_analyse() {
         assert!(err.contains(key), "{err}");
     }
 }
+
+/// The GPU engine's indices of the small Saltelli study against the CPU engine's: the same
+/// design, the metrics within f32 parity, so the indices agree to 1e-3 (their bootstrap
+/// intervals are 0.1–0.5 wide at N = 8). Skips without an adapter unless HYDROGAS_REQUIRE_GPU=1.
+#[test]
+fn gpu_and_cpu_engines_give_the_same_indices() {
+    if common::gpu_engine().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).display().to_string();
+    let study = small_study(dir.path(), "saltelli");
+    sensitivity(&study, &d("cpu.arrow"), &d("cpu_indices.arrow"), &[]);
+    let (gpu_runs, gpu_indices) = (d("gpu.arrow"), d("gpu_indices.arrow"));
+    let args = [
+        "sensitivity",
+        &study,
+        "-o",
+        &gpu_runs,
+        "--backend",
+        "gpu",
+        "-q",
+        "--metric",
+        "accel_rms_mps2",
+        "--metric",
+        "sws_range_m",
+        "--indices",
+        &gpu_indices,
+        "--bootstrap",
+        "100",
+    ];
+    run_ok(&args);
+    let (c, g) = (
+        table(std::path::Path::new(&d("cpu_indices.arrow"))),
+        table(std::path::Path::new(&gpu_indices)),
+    );
+    assert_eq!(c.num_rows(), g.num_rows());
+    let (cv, gv) = (common::f64_col(&c, "value"), common::f64_col(&g, "value"));
+    for i in 0..c.num_rows() {
+        assert!(
+            (cv.value(i) - gv.value(i)).abs() < 1e-3,
+            "row {i}: cpu {} gpu {}",
+            cv.value(i),
+            gv.value(i)
+        );
+    }
+}
