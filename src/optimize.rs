@@ -19,9 +19,10 @@ use crate::analysis::nsga2::{
     front_summary, initial_population, offspring, rank_and_crowding, survivors, Individual,
     Settings, Variable,
 };
-use crate::analysis::pareto::Objective;
+use crate::analysis::pareto::{minimisation_values, Objective};
 use crate::analysis::summary::{is_metric, summarize, Robust};
 use crate::error::{Error, Result};
+use crate::output::arrow::with_columns;
 use crate::output::file::ResultFile;
 use crate::output::reader::read_results;
 use crate::output::target::{write_atomic, Outputs, Target};
@@ -30,8 +31,8 @@ use crate::study::plan::Plan;
 use crate::study::sample::{Distribution, Method, SampleSpec};
 use crate::study::Study;
 use crate::terrain::SplitMix64;
-use arrow::array::{Array, ArrayRef, AsArray, BooleanArray, Float64Array, UInt32Array};
-use arrow::datatypes::{DataType, Field, Float64Type, Schema, UInt64Type};
+use arrow::array::{ArrayRef, AsArray, BooleanArray, Float64Array, UInt32Array};
+use arrow::datatypes::{DataType, Field, UInt64Type};
 use arrow::record_batch::RecordBatch;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -149,8 +150,24 @@ fn floats(v: &[u64]) -> Vec<f64> {
     v.iter().map(|&b| f64::from_bits(b)).collect()
 }
 
-/// The optimiser's variables: a factor's unit coordinate in [0, 1], or a choice's index.
+/// The optimiser's variables: a factor's unit coordinate in [0, 1], or a choice's index. A
+/// `simulation.*` factor is refused: the step, duration and metrics window are the same for
+/// every design, and a child outside the probed points could make a run the plan refuses
+/// (too many steps, an empty metrics window), which would stop the optimisation for good.
 fn variables(spec: &SampleSpec, file: &Path) -> Result<Vec<Variable>> {
+    if let Some(f) = spec
+        .factors
+        .iter()
+        .find(|f| f.path.starts_with("simulation."))
+    {
+        return Err(Error::input(
+            file,
+            format!(
+                "key `sample.factors.\"{}\"`: the optimiser varies design parameters; the simulation's settings are the same for every design (set it in [simulation])",
+                f.path
+            ),
+        ));
+    }
     spec.factors
         .iter()
         .map(|f| match &f.distribution {
@@ -230,8 +247,8 @@ fn check_problem(problem: &Problem) -> Result<()> {
     Ok(())
 }
 
-/// The objectives in minimisation form (maximised ones negated).
-fn minimised(objectives: &[Objective], values: &[f64]) -> Vec<f64> {
+/// The objectives in minimisation form (maximised ones negated): a reference point's too.
+pub fn minimised(objectives: &[Objective], values: &[f64]) -> Vec<f64> {
     objectives
         .iter()
         .zip(values)
@@ -311,43 +328,37 @@ pub fn judge(runs: &RecordBatch, problem: &Problem) -> Result<(RecordBatch, Vec<
     check_problem(problem)?;
     let table = summarize(runs, &["design_id".to_string()])?;
     let stat = problem.robust.stat();
-    let column = |name: &str| -> Result<Float64Array> {
-        table
-            .column_by_name(name)
-            .map(|c| c.as_primitive::<Float64Type>().clone())
-            .ok_or_else(|| Error::Input {
-                file: "command line".into(),
-                message: format!("`{name}` is not a column of this model's results"),
-            })
-    };
-    let objective_columns: Vec<Float64Array> = problem
+    let robust: Vec<Objective> = problem
         .objectives
         .iter()
-        .map(|o| column(&format!("{}_{stat}", o.column)))
-        .collect::<Result<_>>()?;
+        .map(|o| Objective {
+            column: format!("{}_{stat}", o.column),
+            maximize: o.maximize,
+        })
+        .collect();
+    let objectives = minimisation_values(&table, &robust).map_err(|m| Error::Input {
+        file: "command line".into(),
+        message: format!("{m} (this model's results)"),
+    })?;
     // Constraints see each metric under its own name, as its robust value.
-    let mut fields: Vec<Field> = table
+    let as_metrics: Vec<(Field, ArrayRef)> = table
         .schema()
         .fields()
         .iter()
-        .map(|f| f.as_ref().clone())
-        .collect();
-    let mut cols: Vec<ArrayRef> = table.columns().to_vec();
-    for f in table.schema().fields() {
-        if let Some(metric) = f.name().strip_suffix(&format!("_{stat}")) {
-            if is_metric(metric) && table.column_by_name(metric).is_none() {
-                fields.push(Field::new(metric, DataType::Float64, true));
-                cols.push(
+        .filter_map(|f| {
+            let metric = f.name().strip_suffix(&format!("_{stat}"))?;
+            (is_metric(metric) && table.column_by_name(metric).is_none()).then(|| {
+                (
+                    Field::new(metric, DataType::Float64, true),
                     table
                         .column_by_name(f.name())
                         .expect("a field's column")
                         .clone(),
-                );
-            }
-        }
-    }
-    let view = RecordBatch::try_new(Arc::new(Schema::new(fields)), cols)
-        .map_err(|e| Error::Run(e.to_string()))?;
+                )
+            })
+        })
+        .collect();
+    let view = with_columns(&table, Vec::new(), as_metrics, "the constraints' view")?;
     let mut violation = vec![0.0; table.num_rows()];
     for c in &problem.constraints {
         let expr = Expr::parse(c).expect("checked with the problem");
@@ -368,18 +379,16 @@ pub fn judge(runs: &RecordBatch, problem: &Problem) -> Result<(RecordBatch, Vec<
             .to_vec())
     };
     let (runs_all, ok) = (count("runs")?, count("runs_ok")?);
-    let judged = (0..table.num_rows())
-        .map(|i| {
-            let values: Vec<f64> = objective_columns
-                .iter()
-                .map(|c| if c.is_valid(i) { c.value(i) } else { f64::NAN })
-                .collect();
+    let judged = objectives
+        .into_iter()
+        .enumerate()
+        .map(|(i, objectives)| {
             let v = if ok[i] < runs_all[i] {
                 f64::INFINITY
             } else {
                 violation[i]
             };
-            (minimised(&problem.objectives, &values), v)
+            (objectives, v)
         })
         .collect();
     Ok((table, judged))
@@ -397,31 +406,49 @@ fn write_generation(
     survived: &[bool],
 ) -> Result<()> {
     let n = table.num_rows();
-    let mut fields: Vec<Field> = vec![Field::new("generation", DataType::UInt32, false)];
-    let mut cols: Vec<ArrayRef> = vec![Arc::new(UInt32Array::from(vec![generation as u32; n]))];
-    fields.extend(table.schema().fields().iter().map(|f| f.as_ref().clone()));
-    cols.extend(table.columns().iter().cloned());
     let violation: Vec<f64> = individuals
         .iter()
         .map(|i| i.effective_violation())
         .collect();
-    fields.push(Field::new("violation", DataType::Float64, false));
-    cols.push(Arc::new(Float64Array::from(violation.clone())));
-    fields.push(Field::new("feasible", DataType::Boolean, false));
-    cols.push(Arc::new(BooleanArray::from(
-        violation.iter().map(|&v| v == 0.0).collect::<Vec<_>>(),
-    )));
-    fields.push(Field::new("rank", DataType::UInt32, false));
-    cols.push(Arc::new(UInt32Array::from(rank.to_vec())));
-    fields.push(Field::new("crowding", DataType::Float64, false));
-    cols.push(Arc::new(Float64Array::from(crowding.to_vec())));
-    fields.push(Field::new("survived", DataType::Boolean, false));
-    cols.push(Arc::new(BooleanArray::from(survived.to_vec())));
-    let batch = RecordBatch::try_new(
-        Arc::new(Schema::new(fields).with_metadata(table.schema().metadata().clone())),
-        cols,
-    )
-    .map_err(|e| Error::Run(format!("building generation {generation}'s table: {e}")))?;
+    let feasible: Vec<bool> = violation.iter().map(|&v| v == 0.0).collect();
+    let column =
+        |name: &str, kind: DataType, values: ArrayRef| (Field::new(name, kind, false), values);
+    let batch = with_columns(
+        table,
+        vec![column(
+            "generation",
+            DataType::UInt32,
+            Arc::new(UInt32Array::from(vec![generation as u32; n])),
+        )],
+        vec![
+            column(
+                "violation",
+                DataType::Float64,
+                Arc::new(Float64Array::from(violation)),
+            ),
+            column(
+                "feasible",
+                DataType::Boolean,
+                Arc::new(BooleanArray::from(feasible)),
+            ),
+            column(
+                "rank",
+                DataType::UInt32,
+                Arc::new(UInt32Array::from(rank.to_vec())),
+            ),
+            column(
+                "crowding",
+                DataType::Float64,
+                Arc::new(Float64Array::from(crowding.to_vec())),
+            ),
+            column(
+                "survived",
+                DataType::Boolean,
+                Arc::new(BooleanArray::from(survived.to_vec())),
+            ),
+        ],
+        &format!("generation {generation}'s table"),
+    )?;
     let mut f = ResultFile::create(&Target::File(path.to_path_buf()), &batch.schema())?;
     f.write(&batch)?;
     f.finish()

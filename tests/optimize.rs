@@ -269,8 +269,21 @@ fn optimize_refuses_what_it_cannot_do() {
         std::fs::read_to_string(dir.path().join("foreign/notes.txt")).unwrap(),
         "mine"
     );
-    // A swept design parameter would be held fixed by the optimiser.
+    // A simulation setting is no design parameter.
     let text = std::fs::read_to_string(&s).unwrap();
+    let simulated = d("simulated.toml");
+    std::fs::write(
+        &simulated,
+        text.replace(
+            "[sample.factors]\n",
+            "[sample.factors]\n\"simulation.dt_s\" = { distribution = \"uniform\", min = 2e-4, max = 5e-4 }\n",
+        ),
+    )
+    .unwrap();
+    let r = hydrogas(&optimize_args(&simulated, &d("z"), &[]));
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("simulation.dt_s"));
+    // A swept design parameter would be held fixed by the optimiser.
     let swept = d("swept.toml");
     std::fs::write(
         &swept,
@@ -280,4 +293,41 @@ fn optimize_refuses_what_it_cannot_do() {
     let r = hydrogas(&optimize_args(&swept, &d("y"), &[]));
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("sweep.\"control.pid.kd\""));
+}
+
+/// A program's point (an optimiser's child) past the stable step is an invalid design of its
+/// generation, while the same point in a study's own sample refuses the study, as before.
+#[test]
+fn a_given_point_past_the_stable_step_is_an_invalid_design() {
+    use hydrogas::study::plan::{DesignState, Plan};
+    use hydrogas::study::sample::Method;
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(study("optimize_skyhook.toml"))
+        .unwrap()
+        .replace("count = 4096", "count = 4")
+        .replace(
+            "[sample.factors]\n",
+            "[sample.factors]\n\"vehicle.contact_stiffness_n_per_m\" = { distribution = \"log_uniform\", min = 1.0e6, max = 1.0e11 }\n",
+        );
+    let path = dir.path().join("stiff.toml");
+    std::fs::write(&path, &text).unwrap();
+    let mut st = hydrogas::study::Study::load(&path).unwrap();
+    let spec = st.sample.as_mut().unwrap();
+    spec.method = Method::Given;
+    let k = spec.factors.len();
+    spec.given = vec![vec![0.0; k], vec![1.0; k]];
+    let plan = Plan::new(st.clone()).unwrap();
+    assert!(matches!(plan.designs[0].state, DesignState::Ready(..)));
+    match &plan.designs[1].state {
+        DesignState::Invalid(m) => assert!(m.contains("stable step"), "{m}"),
+        other => panic!("expected an invalid design, got {other:?}"),
+    }
+    // A grid over the same range reaches the stiff corner: the study is refused, naming dt.
+    let grid = text.replace(
+        "method = \"sobol\"\ncount = 4",
+        "method = \"grid\"\nlevels = 2",
+    );
+    std::fs::write(&path, grid).unwrap();
+    let e = Plan::new(hydrogas::study::Study::load(&path).unwrap()).unwrap_err();
+    assert!(e.to_string().contains("simulation.dt_s"), "{e}");
 }

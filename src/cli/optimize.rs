@@ -8,7 +8,7 @@ use hydrogas::analysis::nsga2::{front_summary, Individual};
 use hydrogas::analysis::pareto::Objective;
 use hydrogas::analysis::summary::{cell, is_factor, Robust};
 use hydrogas::error::Result;
-use hydrogas::optimize::{judge, optimize as run_optimizer, Generation, Problem};
+use hydrogas::optimize::{judge, minimised, optimize as run_optimizer, Generation, Problem};
 use hydrogas::output::file::Format;
 use hydrogas::output::target::Target;
 use hydrogas::plot::{front_chart, line_chart, write_svg, FrontGroup, Series};
@@ -152,22 +152,7 @@ pub fn optimize(a: &Args) -> Result<()> {
             format!("{}_{stat}", objectives[1].column),
         );
         let cloud = evaluated_points(&dir, outcome.history.len(), &x, &y)?;
-        let pick = |t: &arrow::record_batch::RecordBatch| -> Vec<(f64, f64)> {
-            let col = |n: &str| {
-                t.column_by_name(n).and_then(|c| {
-                    c.as_any()
-                        .downcast_ref::<arrow::array::Float64Array>()
-                        .cloned()
-                })
-            };
-            match (col(&x), col(&y)) {
-                (Some(a), Some(b)) => (0..t.num_rows())
-                    .map(|i| (a.value(i), b.value(i)))
-                    .collect(),
-                _ => Vec::new(),
-            }
-        };
-        let mut line = pick(front);
+        let mut line = xy(front, &x, &y);
         line.sort_by(|p, q| p.0.total_cmp(&q.0));
         let svg = front_chart(
             &format!(
@@ -201,6 +186,25 @@ pub fn optimize(a: &Args) -> Result<()> {
     Ok(())
 }
 
+/// The (x, y) of every row of `t` where both columns hold a number.
+fn xy(t: &arrow::record_batch::RecordBatch, x: &str, y: &str) -> Vec<(f64, f64)> {
+    use arrow::array::Array;
+    let col = |n: &str| {
+        t.column_by_name(n).and_then(|c| {
+            c.as_any()
+                .downcast_ref::<arrow::array::Float64Array>()
+                .cloned()
+        })
+    };
+    match (col(x), col(y)) {
+        (Some(a), Some(b)) => (0..t.num_rows())
+            .filter(|&i| a.is_valid(i) && b.is_valid(i))
+            .map(|i| (a.value(i), b.value(i)))
+            .collect(),
+        _ => Vec::new(),
+    }
+}
+
 /// Every evaluated design's (x, y), from the tables of generations 0 to `generations` − 1.
 fn evaluated_points(dir: &Path, generations: usize, x: &str, y: &str) -> Result<Vec<(f64, f64)>> {
     let mut out = Vec::new();
@@ -208,16 +212,7 @@ fn evaluated_points(dir: &Path, generations: usize, x: &str, y: &str) -> Result<
         for b in
             hydrogas::output::file::read_batches(&dir.join(format!("generation-{g:04}.arrow")))?
         {
-            let col = |n: &str| {
-                b.column_by_name(n).and_then(|c| {
-                    c.as_any()
-                        .downcast_ref::<arrow::array::Float64Array>()
-                        .cloned()
-                })
-            };
-            if let (Some(a), Some(c)) = (col(x), col(y)) {
-                out.extend((0..b.num_rows()).map(|i| (a.value(i), c.value(i))));
-            }
+            out.extend(xy(&b, x, y));
         }
     }
     Ok(out)
@@ -236,12 +231,10 @@ fn compare(doe: &Path, problem: &Problem, outcome: &hydrogas::optimize::Outcome)
             violation,
         })
         .collect();
-    let reference = outcome.reference.as_ref().map(|r| {
-        r.iter()
-            .zip(&problem.objectives)
-            .map(|(x, o)| if o.maximize { -x } else { *x })
-            .collect::<Vec<f64>>()
-    });
+    let reference = outcome
+        .reference
+        .as_ref()
+        .map(|r| minimised(&problem.objectives, r));
     let (doe_hv, doe_front, _) = front_summary(&designs, reference.as_deref());
     let last = outcome.history.last();
     let evaluations = last.map_or(0, |g| g.evaluations);

@@ -213,22 +213,21 @@ fn robust_table(
 /// The table with `pareto_rank` (0: not ranked, an objective missing), `crowding_distance`
 /// and `knee` appended.
 fn with_ranks(table: &RecordBatch, a: &Analysis) -> Result<RecordBatch> {
-    let mut fields: Vec<Field> = table
-        .schema()
-        .fields()
-        .iter()
-        .map(|f| f.as_ref().clone())
-        .collect();
-    let mut cols: Vec<ArrayRef> = table.columns().to_vec();
-    fields.push(Field::new("pareto_rank", DataType::UInt32, false));
-    cols.push(Arc::new(UInt32Array::from(a.rank.clone())));
-    fields.push(Field::new("crowding_distance", DataType::Float64, true));
-    cols.push(Arc::new(Float64Array::from(a.crowding.clone())));
-    fields.push(Field::new("knee", DataType::Boolean, false));
-    cols.push(Arc::new(BooleanArray::from(a.knee.clone())));
-    let metadata = table.schema().metadata().clone();
-    RecordBatch::try_new(Arc::new(Schema::new(fields).with_metadata(metadata)), cols)
-        .map_err(|e| Error::Run(format!("building the front table: {e}")))
+    let after: Vec<(Field, ArrayRef)> = vec![
+        (
+            Field::new("pareto_rank", DataType::UInt32, false),
+            Arc::new(UInt32Array::from(a.rank.clone())),
+        ),
+        (
+            Field::new("crowding_distance", DataType::Float64, true),
+            Arc::new(Float64Array::from(a.crowding.clone())),
+        ),
+        (
+            Field::new("knee", DataType::Boolean, false),
+            Arc::new(BooleanArray::from(a.knee.clone())),
+        ),
+    ];
+    hydrogas::output::arrow::with_columns(table, Vec::new(), after, "the front table")
 }
 
 pub(super) fn value(table: &RecordBatch, name: &str, row: usize) -> String {

@@ -380,3 +380,26 @@ fn units<'a, T: Copy + Default + 'a>(
     }
     Some(flat)
 }
+
+/// `table` with the columns `before` in front of its own and `after` behind them, its schema's
+/// metadata kept; `what` names the table in an error.
+pub fn with_columns(
+    table: &RecordBatch,
+    before: Vec<(Field, ArrayRef)>,
+    after: Vec<(Field, ArrayRef)>,
+    what: &str,
+) -> Result<RecordBatch> {
+    let schema = table.schema();
+    let own = schema
+        .fields()
+        .iter()
+        .map(|f| f.as_ref().clone())
+        .zip(table.columns().iter().cloned());
+    let (fields, cols): (Vec<Field>, Vec<ArrayRef>) =
+        before.into_iter().chain(own).chain(after).unzip();
+    RecordBatch::try_new(
+        Arc::new(Schema::new(fields).with_metadata(schema.metadata().clone())),
+        cols,
+    )
+    .map_err(|e| Error::Run(format!("building {what}: {e}")))
+}
