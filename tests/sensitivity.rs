@@ -330,8 +330,6 @@ fn sensitivity(study: &str, out: &str, indices: &str, extra: &[&str]) -> std::pr
         study,
         "-o",
         out,
-        "--backend",
-        "cpu",
         "-q",
         "--metric",
         "accel_rms_mps2",
@@ -342,6 +340,9 @@ fn sensitivity(study: &str, out: &str, indices: &str, extra: &[&str]) -> std::pr
         "--bootstrap",
         "100",
     ];
+    if !extra.contains(&"--backend") {
+        args.extend(["--backend", "cpu"]);
+    }
     args.extend_from_slice(extra);
     run_ok(&args)
 }
@@ -537,25 +538,8 @@ fn gpu_and_cpu_engines_give_the_same_indices() {
     let d = |n: &str| dir.path().join(n).display().to_string();
     let study = small_study(dir.path(), "saltelli");
     sensitivity(&study, &d("cpu.arrow"), &d("cpu_indices.arrow"), &[]);
-    let (gpu_runs, gpu_indices) = (d("gpu.arrow"), d("gpu_indices.arrow"));
-    let args = [
-        "sensitivity",
-        &study,
-        "-o",
-        &gpu_runs,
-        "--backend",
-        "gpu",
-        "-q",
-        "--metric",
-        "accel_rms_mps2",
-        "--metric",
-        "sws_range_m",
-        "--indices",
-        &gpu_indices,
-        "--bootstrap",
-        "100",
-    ];
-    run_ok(&args);
+    let gpu_indices = d("gpu_indices.arrow");
+    sensitivity(&study, &d("gpu.arrow"), &gpu_indices, &["--backend", "gpu"]);
     let (c, g) = (
         table(std::path::Path::new(&d("cpu_indices.arrow"))),
         table(std::path::Path::new(&gpu_indices)),
