@@ -94,8 +94,32 @@ pub struct Progress {
     pub done: u64,
     /// Runs this process runs: the study's, or its shard's.
     pub total: u64,
+    /// Run-steps done: those of the finished runs, and those the engines have reported of the
+    /// batch in flight (the share of a batch advances while it runs).
+    pub run_steps: u64,
+    /// Run-steps of the `total` runs as planned.
+    pub run_steps_total: u64,
     /// Seconds since the runs began.
     pub elapsed_s: f64,
+}
+
+impl Progress {
+    /// The share done, by run-steps (runs differ in length), 0 to 1.
+    pub fn fraction(&self) -> f64 {
+        if self.run_steps_total == 0 {
+            return if self.done >= self.total { 1.0 } else { 0.0 };
+        }
+        (self.run_steps as f64 / self.run_steps_total as f64).clamp(0.0, 1.0)
+    }
+
+    /// Seconds left at the rate so far (infinite before anything is done).
+    pub fn left_s(&self) -> f64 {
+        let f = self.fraction();
+        if f <= 0.0 {
+            return f64::INFINITY;
+        }
+        self.elapsed_s * (1.0 - f) / f
+    }
 }
 
 /// What a run tells its caller while it goes, and asks it. Every method has a default that
@@ -108,8 +132,9 @@ pub trait Observer: Sync {
     /// in a dataset directory left alone.
     fn warning(&self, _text: &str) {}
 
-    /// Runs done so far: after every batch and every part a resume keeps, at most every
-    /// [`RunOptions::progress_every_s`].
+    /// Runs done so far: after every batch and every part a resume keeps, and while a batch
+    /// runs as the engines report run-steps, at most every [`RunOptions::progress_every_s`]
+    /// (and always when the last run is done).
     fn progress(&self, _progress: &Progress) {}
 
     /// The signal to stop on, once one has arrived: asked before every batch and during one.
@@ -233,7 +258,15 @@ pub fn run_study<O: Observer>(
             .map(|i| part_range(plan.runs(), d.part_runs, i).count() as u64)
             .sum(),
     };
-    let progress = Ticker::new(todo, options.progress_every_s, observer);
+    let todo_run_steps: u64 = match split {
+        None => (0..plan.runs()).map(|i| plan.run_steps(i) as u64).sum(),
+        Some(d) => shard_parts(plan.runs(), d.part_runs, d.shard, d.shards)
+            .into_iter()
+            .flat_map(|i| part_range(plan.runs(), d.part_runs, i))
+            .map(|i| plan.run_steps(i) as u64)
+            .sum(),
+    };
+    let progress = Ticker::new(todo, todo_run_steps, options.progress_every_s, observer);
     let out = Output {
         plan,
         target: &target,
@@ -441,40 +474,73 @@ impl Counts {
     }
 }
 
-/// Runs done, handed to the observer at most every `every_s` seconds.
+/// Runs and run-steps done, handed to the observer at most every `every_s` seconds.
 struct Ticker<'a> {
     total: u64,
-    /// Runs done and when the last report was made.
-    state: std::sync::Mutex<(u64, Instant)>,
+    run_steps_total: u64,
+    state: std::sync::Mutex<TickerState>,
     start: Instant,
     every_s: f64,
     observer: &'a dyn Observer,
 }
 
+/// What a [`Ticker`] has counted, and when it last reported.
+struct TickerState {
+    runs: u64,
+    /// Planned run-steps of the finished runs.
+    run_steps: u64,
+    /// Run-steps the engines reported of the batch in flight.
+    in_flight: u64,
+    reported: Instant,
+}
+
 impl Ticker<'_> {
-    fn new(total: u64, every_s: f64, observer: &dyn Observer) -> Ticker<'_> {
+    fn new(total: u64, run_steps_total: u64, every_s: f64, observer: &dyn Observer) -> Ticker<'_> {
         let now = Instant::now();
         Ticker {
             total,
-            state: std::sync::Mutex::new((0, now)),
+            run_steps_total,
+            state: std::sync::Mutex::new(TickerState {
+                runs: 0,
+                run_steps: 0,
+                in_flight: 0,
+                reported: now,
+            }),
             start: now,
             every_s,
             observer,
         }
     }
 
-    /// `runs` more runs are done.
-    fn tick(&self, runs: u64) {
+    /// `runs` more runs, of `run_steps` planned run-steps, are done (a batch, or a part a
+    /// resume keeps); what was reported of them in flight is replaced.
+    fn tick(&self, runs: u64, run_steps: u64) {
         let mut state = self.state.lock().unwrap_or_else(|e| e.into_inner());
-        state.0 += runs;
+        state.runs += runs;
+        state.run_steps += run_steps;
+        state.in_flight = 0;
+        let last = state.runs >= self.total;
+        self.report(&mut state, last);
+    }
+
+    /// The engine reports `run_steps` more done of the batch in flight.
+    fn advance(&self, run_steps: u64) {
+        let mut state = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        state.in_flight += run_steps;
+        self.report(&mut state, false);
+    }
+
+    fn report(&self, state: &mut TickerState, always: bool) {
         let now = Instant::now();
-        if now.duration_since(state.1).as_secs_f64() < self.every_s {
+        if !always && now.duration_since(state.reported).as_secs_f64() < self.every_s {
             return;
         }
-        state.1 = now;
+        state.reported = now;
         self.observer.progress(&Progress {
-            done: state.0,
+            done: state.runs,
             total: self.total,
+            run_steps: (state.run_steps + state.in_flight).min(self.run_steps_total),
+            run_steps_total: self.run_steps_total,
             elapsed_s: now.duration_since(self.start).as_secs_f64(),
         });
     }
@@ -619,12 +685,20 @@ impl<R: CpuPrecision> Job<'_, R> {
                 self.prepared_f32.as_ref(),
                 first..last,
                 self.out.quiet,
-                &|| self.out.observer.stop().is_some(),
+                &|run_steps| {
+                    if run_steps > 0 {
+                        self.out.progress.advance(run_steps);
+                    }
+                    self.out.observer.stop().is_some()
+                },
             );
             // A stop signal wins over whatever the batch returned (a GPU batch abandoned for it).
             self.out.check_stop()?;
             let results = results?;
-            self.out.progress.tick(results.len() as u64);
+            self.out.progress.tick(
+                results.len() as u64,
+                (first..last).map(|i| plan.run_steps(i) as u64).sum(),
+            );
             counts.runs += results.len() as u64;
             for r in &results {
                 counts.run_steps += r.steps as u64;
@@ -923,7 +997,11 @@ fn write_dataset<R: CpuPrecision>(
     for i in manifest.shard_parts() {
         let range = manifest.part_range(i);
         if d.resume && manifest.part_is_intact(dir, i) {
-            job.out.progress.tick(range.end - range.start);
+            let plan = job.out.plan;
+            job.out.progress.tick(
+                range.end - range.start,
+                range.clone().map(|i| plan.run_steps(i) as u64).sum(),
+            );
             continue;
         }
         let recorded = manifest.parts.remove(&i).is_some() | manifest.sha256.remove(&i).is_some();

@@ -110,9 +110,130 @@ pub fn scientific(values: &[f64], digits: usize) -> String {
         .join(", ")
 }
 
+/// Edit distance of `a` and `b` in characters: each insertion, deletion, substitution and swap
+/// of two adjacent characters counts one (optimal string alignment).
+fn distance(a: &str, b: &str) -> usize {
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    // The distances of a's prefixes of length i - 2 and i - 1 to each prefix of b.
+    let mut before: Vec<usize> = Vec::new();
+    let mut last: Vec<usize> = (0..=b.len()).collect();
+    for i in 1..=a.len() {
+        let mut row = vec![i; b.len() + 1];
+        for j in 1..=b.len() {
+            let substitute = last[j - 1] + usize::from(a[i - 1] != b[j - 1]);
+            row[j] = substitute.min(last[j] + 1).min(row[j - 1] + 1);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                row[j] = row[j].min(before[j - 2] + 1);
+            }
+        }
+        before = std::mem::replace(&mut last, row);
+    }
+    last[b.len()]
+}
+
+/// The [`distance`] of `a` to `b` when it is at most `limit` (counted only when the lengths
+/// allow it).
+fn near(a: &str, b: &str, limit: usize) -> Option<usize> {
+    (a.chars().count().abs_diff(b.chars().count()) <= limit)
+        .then(|| distance(a, b))
+        .filter(|&d| d <= limit)
+}
+
+/// The last dotted segment of `path`.
+fn last_segment(path: &str) -> &str {
+    path.rsplit_once('.').map_or(path, |(_, last)| last)
+}
+
+/// A hint for an error about `name`, which is none of `candidates`: "did you mean `x`?" naming
+/// the nearest candidates (ties, up to three: "`x` or `y`"), ignoring case. A candidate is near
+/// when its whole name is a few edits ([`distance`]) from `name`, or else its last dotted
+/// segment from `name`'s (`precharge_pa` or `control.precharge_pa` for
+/// `suspension.precharge_pa`): at most a third as many edits as `name`'s last segment has
+/// characters, at least 2 but fewer than half, so that a shared table (`control.`) alone makes
+/// no match nor does `mean` for `max`. `None` when no candidate is near.
+pub fn did_you_mean<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<String> {
+    let name_lower = name.to_lowercase();
+    let n = last_segment(&name_lower).chars().count();
+    let limit = (n / 3).max(2).min(n.saturating_sub(1) / 2);
+    let (mut best, mut best_score) = (Vec::new(), usize::MAX);
+    for c in candidates.into_iter().filter(|&c| c != name) {
+        let lower = c.to_lowercase();
+        // A whole-name match ranks before a last-segment match of the same distance.
+        let whole = near(&name_lower, &lower, limit).map(|d| 2 * d);
+        let segment = near(last_segment(&name_lower), last_segment(&lower), limit);
+        match whole.into_iter().chain(segment.map(|d| 2 * d + 1)).min() {
+            Some(s) if s < best_score => (best, best_score) = (vec![c], s),
+            Some(s) if s == best_score && !best.contains(&c) => best.push(c),
+            _ => {}
+        }
+    }
+    let quoted: Vec<String> = best.iter().take(3).map(|c| format!("`{c}`")).collect();
+    let (last, others) = quoted.split_last()?;
+    Some(if others.is_empty() {
+        format!("did you mean {last}?")
+    } else {
+        format!("did you mean {} or {last}?", others.join(", "))
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn distances_count_edits_and_swaps() {
+        assert_eq!(distance("", ""), 0);
+        assert_eq!(distance("", "abc"), 3);
+        assert_eq!(distance("kitten", "sitting"), 3);
+        assert_eq!(distance("precharge_pa", "prechrage_pa"), 1);
+        assert_eq!(distance("ab", "ba"), 1);
+        assert_eq!(distance("café", "cafe"), 1);
+    }
+
+    #[test]
+    fn a_near_name_is_suggested_and_a_far_one_is_not() {
+        let params = [
+            "suspension.precharge_pa",
+            "suspension.gas_volume_m3",
+            "control.csky_ns_per_m",
+            "control.law",
+            "speed_kmh",
+            "simulation.speed_kmh",
+        ];
+        let hint = |name| did_you_mean(name, params);
+        let precharge = Some("did you mean `suspension.precharge_pa`?".to_string());
+        assert_eq!(hint("suspension.prechrage_pa"), precharge);
+        assert_eq!(hint("Suspension.Precharge_Pa"), precharge);
+        assert_eq!(hint("precharge_pa"), precharge);
+        assert_eq!(hint("control.precharge_pa"), precharge);
+        // A shared table alone is not near (`control.law`).
+        assert_eq!(hint("control.csky"), None);
+        assert_eq!(hint("vehicle.sprung_mass_kg"), None);
+        assert_eq!(hint("x"), None);
+        assert_eq!(did_you_mean("avg", ["max", "mean"]), None);
+        assert_eq!(did_you_mean("mean", ["min", "max"]), None);
+        assert_eq!(
+            did_you_mean("stdev", ["mean", "std"]).as_deref(),
+            Some("did you mean `std`?")
+        );
+        assert_eq!(hint(""), None);
+        // The whole name before a last segment alone.
+        assert_eq!(
+            hint("speed_kph").as_deref(),
+            Some("did you mean `speed_kmh`?")
+        );
+        assert_eq!(
+            did_you_mean("rms_m", ["a.rms_m", "b.rms_m", "a.rms_m"]).as_deref(),
+            Some("did you mean `a.rms_m` or `b.rms_m`?")
+        );
+        assert_eq!(
+            did_you_mean("x", ["a.x", "b.x", "c.x", "d.x"]).as_deref(),
+            Some("did you mean `a.x`, `b.x` or `c.x`?")
+        );
+    }
 
     #[test]
     fn numbers_read_as_written_and_extremes_in_scientific_notation() {

@@ -58,7 +58,7 @@ fn completions_man_pages_and_the_version_are_generated() {
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("`swep` is not a command of `hydrogas plot`") && err.contains("`sweep`"),
+        err.contains("`swep` is not a command of `hydrogas plot`; did you mean `sweep`?"),
         "{err}"
     );
     // --version names the commit, the processor's SIMD and wgpu; -V the version and commit.
@@ -234,7 +234,16 @@ fn misspelt_key_exits_2_naming_file_and_key() {
         &format!("{MINIMAL}[vehicle]\nsprung_mas_kg = 4100.0\n"),
     );
     let ps = p.to_str().unwrap();
-    expect_input_error(&["check", ps], &[ps, "sprung_mas_kg", "expected", "line 8"]);
+    expect_input_error(
+        &["check", ps],
+        &[
+            ps,
+            "sprung_mas_kg",
+            "expected",
+            "line 8",
+            "did you mean `sprung_mass_kg`?",
+        ],
+    );
 }
 
 #[test]
@@ -440,6 +449,28 @@ fn in_plane_studies_run_with_per_station_columns() {
         for c in ["pitch_rate_rms_radps", "pitch_accel_peak_radps2"] {
             assert_eq!(f64_col(&t, c).null_count(), 0);
         }
+        // Every station's static travel, front first; the row's scalar is the front station's
+        // (the unit the design is linearised by), from the quarter-car solve at its load share.
+        let travel = t
+            .column_by_name("static_travel_m_per_station")
+            .unwrap()
+            .as_any()
+            .downcast_ref::<arrow::array::FixedSizeListArray>()
+            .unwrap()
+            .clone();
+        assert_eq!(travel.value_length(), 7);
+        let front = f64_col(&t, "static_travel_m");
+        for i in 0..t.num_rows() {
+            let v = travel.value(i);
+            let v = v.as_any().downcast_ref::<Float64Array>().unwrap();
+            assert!(v.iter().flatten().all(|d| d > 0.0), "{name} row {i}");
+            let d0 = v.value(0);
+            assert!(
+                (d0 - front.value(i)).abs() <= 1e-9 * d0,
+                "{name} row {i}: {d0} vs {}",
+                front.value(i)
+            );
+        }
         std::fs::remove_file(&out).unwrap();
     }
 }
@@ -458,4 +489,368 @@ fn a_reader_closing_the_pipe_ends_the_output_quietly() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{err}");
     assert!(out.status.success(), "{:?} {err}", out.status);
+}
+
+/// Standard output of a successful command, as text.
+fn stdout_of(args: &[&str]) -> String {
+    String::from_utf8(run_ok(args).stdout).unwrap()
+}
+
+/// Standard output of a successful command, parsed as JSON.
+fn json_of(args: &[&str]) -> serde_json::Value {
+    let text = stdout_of(args);
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {text}"))
+}
+
+/// The whitespace-separated words of the line that starts with `key`.
+fn words_after(text: &str, key: &str) -> Vec<String> {
+    let line = text
+        .lines()
+        .find(|l| l.starts_with(key))
+        .unwrap_or_else(|| panic!("no line `{key}` in\n{text}"));
+    line[key.len()..]
+        .split_whitespace()
+        .map(str::to_string)
+        .collect()
+}
+
+fn close(a: f64, b: f64, relative: f64) -> bool {
+    (a - b).abs() <= relative * a.abs().max(b.abs()) + 1e-12
+}
+
+#[test]
+fn check_and_info_print_the_same_numbers_as_json() {
+    let s = study("paper_csky_sweep.toml");
+    let text = stdout_of(&["check", &s]);
+    let json = json_of(&["check", &s, "--json"]);
+    let first = |key: &str| words_after(&text, key)[0].parse::<u64>().unwrap();
+    assert_eq!(json["designs"], first("designs"));
+    assert_eq!(json["terrains"], first("terrains"));
+    assert_eq!(json["runs"], first("runs"));
+    assert_eq!(json["run_steps"], first("steps"));
+    // "memory     12.9 MiB (13535232 B) estimated on the CPU engine in f32: ..."
+    let memory = words_after(&text, "memory");
+    let bytes: u64 = memory[2].trim_start_matches('(').parse().unwrap();
+    assert_eq!(json["memory_bytes"]["cpu_f32"], bytes);
+    let speeds = words_after(&text, "speeds");
+    assert_eq!(
+        json["speeds_kmh"].as_array().unwrap().len(),
+        speeds[0].parse::<usize>().unwrap()
+    );
+    let estimate = &json["estimate"];
+    assert!(estimate["seconds"].as_f64().unwrap() > 0.0, "{estimate}");
+    assert_eq!(estimate["lower_bound"], false);
+    assert_eq!(json["warnings"].as_array().unwrap().len(), 0);
+    // -q: a valid study prints nothing at all.
+    let quiet = hydrogas(&["check", &s, "-q"]);
+    assert!(quiet.status.success() && quiet.stdout.is_empty() && quiet.stderr.is_empty());
+
+    let text = stdout_of(&["info", "--threads", "2"]);
+    let json = json_of(&["info", "--threads", "2", "--json"]);
+    assert_eq!(json["cpu_threads"], 2);
+    assert!(text.contains("cpu engine: 2 threads"), "{text}");
+    let adapters = text
+        .lines()
+        .filter(|l| l.starts_with("gpu adapter "))
+        .count();
+    assert_eq!(json["gpu_adapters"].as_array().unwrap().len(), adapters);
+    assert!(text.contains(&format!("f32 runs {} per lane group", json["cpu_lanes"])));
+}
+
+#[test]
+fn bench_reports_its_measurements_as_json() {
+    let json = json_of(&[
+        "bench",
+        "--cpu-only",
+        "--sizes",
+        "32,64",
+        "--steps",
+        "100",
+        "--models",
+        "quarter-car",
+        "--json",
+    ]);
+    let m = json["measurements"].as_array().unwrap();
+    assert_eq!(m.len(), 4, "{json}");
+    for (row, (engine, runs)) in m.iter().zip([
+        ("cpu f32", 32),
+        ("cpu f64", 32),
+        ("cpu f32", 64),
+        ("cpu f64", 64),
+    ]) {
+        assert_eq!(row["engine"], engine);
+        assert_eq!(row["runs"], runs);
+        assert_eq!(row["run_steps"], runs * 100);
+        let rate = row["run_steps_per_s"].as_f64().unwrap();
+        let seconds = row["seconds"].as_f64().unwrap();
+        assert!(close(rate * seconds, (runs * 100) as f64, 1e-9), "{row}");
+    }
+    assert_eq!(json["steps_per_run"], 100);
+    // The text table has the same rows, runs and run-steps.
+    let text = stdout_of(&[
+        "bench",
+        "--cpu-only",
+        "--sizes",
+        "32",
+        "--steps",
+        "100",
+        "--models",
+        "quarter-car",
+    ]);
+    for engine in ["cpu f32", "cpu f64"] {
+        let w = words_after(&text, engine);
+        assert_eq!((w[0].as_str(), w[1].as_str()), ("32", "3200"), "{text}");
+    }
+}
+
+#[test]
+fn pareto_and_summarize_print_the_same_numbers_as_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let results = tmp(&dir, "sweep.arrow");
+    let r = results.to_str().unwrap();
+    common::run_cpu(&study("paper_csky_sweep.toml"), r, &[]);
+    let args = [
+        "pareto",
+        r,
+        "--minimize",
+        "accel_rms_mps2",
+        "--minimize",
+        "sws_range_m",
+        "--by",
+        "speed_kmh",
+        "--rows",
+        "50",
+    ];
+    // Without -o the fronts are printed and nothing is written.
+    let text = stdout_of(&args);
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2, "{text}");
+    let json = json_of(&[&args[..], &["--json"]].concat());
+    let groups = json["groups"].as_array().unwrap();
+    let headers: Vec<&str> = text.lines().filter(|l| l.contains(": front of ")).collect();
+    assert_eq!(groups.len(), headers.len());
+    assert!(groups.len() >= 2, "{text}");
+    let mut members_seen = 0;
+    for (g, header) in groups.iter().zip(&headers) {
+        // "speed_kmh = 10: front of 7 (167 ranked of 167 rows); hypervolume 1.2e-2 against ..."
+        let front: u64 = header
+            .split("front of ")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(g["front"], front);
+        let hv: f64 = header
+            .split("hypervolume ")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            close(g["hypervolume"].as_f64().unwrap(), hv, 1e-5),
+            "{header}"
+        );
+        match header.split("knee at run_id ").nth(1) {
+            Some(k) => assert_eq!(g["knee"], k.trim().parse::<u64>().unwrap()),
+            None => assert_eq!(g["knee"], serde_json::Value::Null, "{header}"),
+        }
+        // The members in the printed order, with their objectives.
+        let start = text.lines().position(|l| l == *header).unwrap() + 2;
+        for (member, line) in g["members"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(text.lines().skip(start))
+        {
+            let cells: Vec<&str> = line.split_whitespace().collect();
+            assert_eq!(member["id"], cells[0].parse::<u64>().unwrap(), "{line}");
+            for (k, cell) in cells[1..3].iter().enumerate() {
+                let v = member["objectives"][k].as_f64().unwrap();
+                assert!(
+                    (v - cell.parse::<f64>().unwrap()).abs() <= 5e-7,
+                    "{line}: {v}"
+                );
+            }
+            assert_eq!(member["knee"], cells.last() == Some(&"*"), "{line}");
+            members_seen += 1;
+        }
+    }
+    assert!(members_seen >= 4);
+    assert_eq!(json["id_column"], "run_id");
+    assert_eq!(json["output"], serde_json::Value::Null);
+    // -q with -o: the file, and nothing printed.
+    let ranked = tmp(&dir, "ranked.arrow");
+    let quiet = hydrogas(&[&args[..], &["-o", ranked.to_str().unwrap(), "-q"]].concat());
+    assert!(quiet.status.success() && quiet.stdout.is_empty() && quiet.stderr.is_empty());
+    assert_eq!(table(&ranked).num_rows(), 186);
+
+    // summarize: the groups, their design factor, runs and statistics.
+    let args = ["summarize", r, "--rows", "5"];
+    let text = stdout_of(&args);
+    let json = json_of(&[&args[..], &["--json"]].concat());
+    let lines: Vec<&str> = text.lines().collect();
+    let header: Vec<&str> = lines[0].split_whitespace().collect();
+    assert_eq!(
+        &header[..3],
+        &["design_id", "control.csky_ns_per_m", "ok/runs"],
+        "{text}"
+    );
+    let groups = json["groups"].as_array().unwrap();
+    assert_eq!(groups.len(), 5);
+    assert_eq!(json["groups_total"], 31);
+    for (g, line) in groups.iter().zip(&lines[1..]) {
+        let cells: Vec<&str> = line.split_whitespace().collect();
+        assert_eq!(g["key"]["design_id"], cells[0].parse::<u64>().unwrap());
+        let csky = g["factors"]["control.csky_ns_per_m"].as_f64().unwrap();
+        assert!(close(csky, cells[1].parse().unwrap(), 1e-6), "{line}");
+        assert_eq!(format!("{}/{}", g["runs_ok"], g["runs"]), cells[2]);
+        let mut k = 3;
+        for m in ["accel_rms_mps2", "sws_range_m"] {
+            for s in ["mean", "std", "p95", "worst"] {
+                let v = g["statistics"][m][s].as_f64().unwrap();
+                assert!(
+                    close(v, cells[k].parse().unwrap(), 1e-4),
+                    "{m} {s}: {v} vs {}",
+                    cells[k]
+                );
+                k += 1;
+            }
+        }
+    }
+    let quiet = hydrogas(&["summarize", r, "-q"]);
+    assert!(quiet.status.success() && quiet.stdout.is_empty() && quiet.stderr.is_empty());
+    // A mistyped column or metric is a bad argument that names what was meant.
+    let svg = tmp(&dir, "sweep.svg");
+    for (args, needles) in [
+        (
+            vec![
+                "pareto",
+                r,
+                "--minimize",
+                "accel_rms_mps",
+                "--minimize",
+                "sws_range_m",
+            ],
+            vec![
+                "argument `--minimize`",
+                "`accel_rms_mps`",
+                "did you mean `accel_rms_mps2`?",
+            ],
+        ),
+        (
+            vec![
+                "pareto",
+                r,
+                "--minimize",
+                "accel_rms_mps2",
+                "--maximize",
+                "sws_range_m",
+                "--where",
+                "speed_kmhh > 10",
+            ],
+            vec!["argument `--where`", "did you mean `speed_kmh`?"],
+        ),
+        (
+            vec!["summarize", r, "--metrics", "sws_rnage_m"],
+            vec!["argument `--metrics`", "did you mean `sws_range_m`?"],
+        ),
+        (
+            vec!["summarize", r, "--by", "csky_ns_per_m"],
+            vec!["argument `--by`", "did you mean `control.csky_ns_per_m`?"],
+        ),
+        (
+            vec![
+                "plot",
+                "sweep",
+                r,
+                "--x",
+                "control.csyk_ns_per_m",
+                "--y",
+                "accel_rms_mps2",
+                "-o",
+                svg.to_str().unwrap(),
+            ],
+            vec!["argument `--x`", "did you mean `control.csky_ns_per_m`?"],
+        ),
+    ] {
+        expect_input_error(&args, &needles);
+    }
+}
+
+#[test]
+fn index_axes_are_integer_columns_and_other_numbers_stay_floats() {
+    use arrow::datatypes::DataType;
+    let dir = tempfile::tempdir().unwrap();
+    let s = write_study(
+        &dir,
+        "[study]\nname = \"t\"\n[terrain]\nkind = \"iso8608\"\nclass = \"C\"\nlength_m = 200.0\n\
+         [sweep]\n\"terrain.realisation\" = { from = 0, to = 3, steps = 4 }\n\
+         \"control.csky_ns_per_m\" = [0, 5000]\nspeed_kmh = [20]\n",
+    );
+    let out = tmp(&dir, "r.arrow");
+    common::run_cpu(s.to_str().unwrap(), out.to_str().unwrap(), &[]);
+    let t = table(&out);
+    let schema = t.schema();
+    assert_eq!(
+        schema
+            .field_with_name("terrain.realisation")
+            .unwrap()
+            .data_type(),
+        &DataType::Int64
+    );
+    // A float parameter given whole numbers is still a float column.
+    assert_eq!(
+        schema
+            .field_with_name("control.csky_ns_per_m")
+            .unwrap()
+            .data_type(),
+        &DataType::Float64
+    );
+    let r = t
+        .column_by_name("terrain.realisation")
+        .unwrap()
+        .as_any()
+        .downcast_ref::<arrow::array::Int64Array>()
+        .unwrap()
+        .clone();
+    let mut seen: Vec<i64> = r.iter().flatten().collect();
+    seen.sort();
+    seen.dedup();
+    assert_eq!(seen, [0, 1, 2, 3]);
+    // Grouped, filtered and printed as integers.
+    let o = out.to_str().unwrap();
+    let json = json_of(&["summarize", o, "--by", "terrain.realisation", "--json"]);
+    let keys: Vec<_> = json["groups"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g["key"]["terrain.realisation"].clone())
+        .collect();
+    assert_eq!(keys, [0, 1, 2, 3].map(serde_json::Value::from));
+    let json = json_of(&[
+        "pareto",
+        o,
+        "--minimize",
+        "accel_rms_mps2",
+        "--minimize",
+        "sws_range_m",
+        "--where",
+        "terrain.realisation >= 2",
+        "--by",
+        "terrain.realisation",
+        "--json",
+    ]);
+    assert_eq!(json["ranked"], 4, "{json}");
+    let groups: Vec<_> = json["groups"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g["group"]["value"].clone())
+        .collect();
+    assert_eq!(groups, [2, 3].map(serde_json::Value::from));
 }

@@ -430,11 +430,38 @@ fn batch_logs_get_plain_progress_lines_and_quiet_gets_none() {
         .lines()
         .filter(|l| l.starts_with("progress: "))
         .collect();
-    assert_eq!(lines.len(), 6, "{err}");
+    // A line after each batch of 31 runs, and lines while a batch runs (lane groups done).
+    let written: std::collections::BTreeSet<u64> = lines
+        .iter()
+        .filter_map(|l| {
+            let (_, after) = l.split_once("run-steps, ")?;
+            after.split('/').next()?.parse().ok()
+        })
+        .collect();
     assert!(
-        lines[5].starts_with("progress: 186/186 runs (100.0 %)"),
-        "{}",
-        lines[5]
+        [31, 62, 93, 124, 155, 186]
+            .iter()
+            .all(|n| written.contains(n)),
+        "{err}"
+    );
+    let shares: Vec<f64> = lines
+        .iter()
+        .map(|l| {
+            l["progress: ".len()..]
+                .split(' ')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap()
+        })
+        .collect();
+    assert!(shares.windows(2).all(|w| w[0] <= w[1]), "{err}");
+    assert!(
+        lines
+            .last()
+            .unwrap()
+            .starts_with("progress: 100.0 % of the run-steps, 186/186 runs written"),
+        "{err}"
     );
     assert!(
         err.contains("186 runs (all ok)"),

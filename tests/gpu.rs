@@ -309,12 +309,12 @@ fn a_failed_gpu_batch_is_an_error_or_under_auto_a_cpu_batch() {
     let e = gpu.run_range(&plan, &prepared, 0..plan.runs()).unwrap_err();
     assert!(e.to_string().contains("storage binding limit"), "{e}");
     let strict = Engine::Gpu(Box::new(gpu), false);
-    assert!(whole_batch(&plan, &strict, &prepared, &|| false).is_err());
+    assert!(whole_batch(&plan, &strict, &prepared, &|_| false).is_err());
     let Engine::Gpu(gpu, _) = strict else {
         unreachable!()
     };
     let auto = Engine::Gpu(gpu, true);
-    let fell_back = whole_batch(&plan, &auto, &prepared, &|| false).unwrap();
+    let fell_back = whole_batch(&plan, &auto, &prepared, &|_| false).unwrap();
     assert_eq!(fell_back, run_range(&plan, &prepared, 0..plan.runs()));
 }
 
@@ -323,7 +323,7 @@ fn whole_batch(
     plan: &Plan,
     engine: &Engine,
     prepared: &Prepared<f32>,
-    stop: &(dyn Fn() -> bool + Sync),
+    stop: &(dyn Fn(u64) -> bool + Sync),
 ) -> hydrogas::error::Result<Vec<RunResult>> {
     run_batch(
         plan,
@@ -344,7 +344,7 @@ fn a_stop_request_ends_a_gpu_batch_between_dispatches() {
     let plan = plan("paper_csky_sweep.toml");
     let prepared = Prepared::<f32>::new(&plan);
     let asked = std::cell::Cell::new(0u32);
-    let stop_after_two = || {
+    let stop_after_two = |_: u64| {
         asked.set(asked.get() + 1);
         asked.get() > 2
     };
@@ -358,7 +358,7 @@ fn a_stop_request_ends_a_gpu_batch_between_dispatches() {
         "asked before each of the two dispatches and the third"
     );
     let auto = Engine::Gpu(Box::new(gpu), true);
-    let e = whole_batch(&plan, &auto, &prepared, &|| true).unwrap_err();
+    let e = whole_batch(&plan, &auto, &prepared, &|_| true).unwrap_err();
     assert!(e.to_string().contains("stopped"), "{e}");
 }
 

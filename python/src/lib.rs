@@ -205,23 +205,22 @@ fn report(py: Python<'_>, shared: &Shared, show: bool, shown: &mut Option<u64>) 
     }
     let progress = *shared.progress.lock().unwrap();
     if let (true, Some(p)) = (show, progress) {
-        if *shown != Some(p.done) {
-            *shown = Some(p.done);
-            let total = p.total.max(1);
+        if *shown != Some(p.run_steps) {
+            *shown = Some(p.run_steps);
             let rate = p.done as f64 / p.elapsed_s.max(1e-9);
-            let left = if rate > 0.0 {
-                format!("{:.0} s left", (total - p.done.min(total)) as f64 / rate)
+            let left = if p.left_s().is_finite() {
+                format!("{:.0} s left", p.left_s())
             } else {
                 "time left unknown".into()
             };
-            let end = if p.done >= total { "\n" } else { "" };
+            let end = if p.done >= p.total { "\n" } else { "" };
             stderr.call_method1(
                 "write",
                 (format!(
-                    "\rhydrogas: {}/{} runs ({:.1} %), {rate:.1} runs/s, {left}   {end}",
+                    "\rhydrogas: {}/{} runs ({:.1} % of the run-steps), {rate:.1} runs/s, {left}   {end}",
                     p.done,
                     p.total,
-                    100.0 * p.done as f64 / total as f64
+                    100.0 * p.fraction()
                 ),),
             )?;
             stderr.call_method0("flush")?;

@@ -19,8 +19,18 @@
 //! nor dropping it can exhaust the stack.
 
 use arrow::array::{Array, AsArray};
-use arrow::datatypes::{DataType, Float64Type, UInt32Type, UInt64Type};
+use arrow::datatypes::{DataType, Float64Type};
 use arrow::record_batch::RecordBatch;
+
+/// "`name` is not a column of {of}", with the columns of `t` it may have meant.
+pub fn not_a_column(t: &RecordBatch, name: &str, of: &str) -> String {
+    let schema = t.schema();
+    let hint = crate::text::did_you_mean(name, schema.fields().iter().map(|f| f.name().as_str()));
+    format!(
+        "`{name}` is not a column of {of}{}",
+        hint.map_or(String::new(), |h| format!("; {h}"))
+    )
+}
 
 /// Deepest nesting of an expression: each `(` and each `not` opens one level.
 pub const MAX_NESTING: usize = 64;
@@ -352,7 +362,7 @@ impl Expr {
             Expr::Cmp(name, _, Value::Num(v)) => {
                 let c = t
                     .column_by_name(name)
-                    .ok_or_else(|| format!("`{name}` is not a column of the dataset"))?;
+                    .ok_or_else(|| not_a_column(t, name, "the dataset"))?;
                 let x = arrow::compute::cast(c, &DataType::Float64).map_err(|e| e.to_string())?;
                 let x = x.as_primitive::<Float64Type>();
                 let scale = if *v == 0.0 { 1.0 } else { v.abs() };
@@ -403,7 +413,7 @@ impl Expr {
             Expr::Cmp(name, op, value) => {
                 let c = t
                     .column_by_name(name)
-                    .ok_or_else(|| format!("`{name}` is not a column of the dataset"))?;
+                    .ok_or_else(|| not_a_column(t, name, "the dataset"))?;
                 let test = |o: std::cmp::Ordering| match op {
                     Op::Eq => o.is_eq(),
                     Op::Ne => o.is_ne(),
@@ -412,19 +422,12 @@ impl Expr {
                     Op::Gt => o.is_gt(),
                     Op::Ge => o.is_ge(),
                 };
-                let num = |i: usize| -> Option<f64> {
-                    match c.data_type() {
-                        DataType::Float64 => Some(c.as_primitive::<Float64Type>().value(i)),
-                        DataType::UInt64 => Some(c.as_primitive::<UInt64Type>().value(i) as f64),
-                        DataType::UInt32 => Some(c.as_primitive::<UInt32Type>().value(i) as f64),
-                        _ => None,
-                    }
-                };
                 match (value, c.data_type()) {
-                    (Value::Num(v), DataType::Float64 | DataType::UInt64 | DataType::UInt32) => (0
-                        ..t.num_rows())
+                    (Value::Num(v), t_) if super::summary::is_number_type(t_) => (0..t.num_rows())
                         .map(|i| {
-                            c.is_valid(i) && num(i).and_then(|x| x.partial_cmp(v)).is_some_and(test)
+                            super::summary::number_at(c.as_ref(), i)
+                                .and_then(|x| x.partial_cmp(v))
+                                .is_some_and(test)
                         })
                         .collect(),
                     (Value::Str(v), DataType::Utf8) => {
@@ -595,6 +598,21 @@ mod tests {
         // A backticked name is a column even when it is a keyword.
         let e = Expr::parse("`not` == 1 or `and` < 2").unwrap();
         assert_eq!(e.columns(), ["not", "and"]);
+    }
+
+    #[test]
+    fn an_unknown_column_is_named_with_the_columns_near_it() {
+        let t = batch();
+        let e = |text: &str| Expr::parse(text).unwrap().rows(&t).unwrap_err();
+        assert_eq!(
+            e("A == 1"),
+            "`A` is not a column of the dataset; did you mean `a`?"
+        );
+        assert_eq!(e("b == 1"), "`b` is not a column of the dataset");
+        assert_eq!(
+            e("a == 1 or S == \"x\""),
+            "`S` is not a column of the dataset; did you mean `s`?"
+        );
     }
 
     #[test]

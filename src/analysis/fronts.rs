@@ -3,7 +3,7 @@
 //! robust statistic, then ranks (Deb et al. 2002), crowding, hypervolume and knee per group
 //! ([`super::pareto::analyse`]).
 
-use super::filter::Expr;
+use super::filter::{not_a_column, Expr};
 use super::pareto::{analyse, minimisation_values, Analysis, Objective};
 use super::summary::{group_rows, is_factor, is_metric, summarize_as, value, Robust};
 use crate::error::{Error, Result};
@@ -109,10 +109,7 @@ pub fn fronts(table: RecordBatch, q: &Query) -> Result<Fronts> {
                 Some(_) => "minimize",
                 None => "where",
             };
-            return Err(argument(
-                name,
-                format!("`{c}` is not a column of the results"),
-            ));
+            return Err(argument(name, not_a_column(&table, &c, "the results")));
         }
     }
     let all_rows = table.num_rows();
@@ -222,12 +219,9 @@ fn robust_table(
     let schema = table.schema();
     for o in objectives.iter().filter(|o| o.maximize) {
         let name = original(o);
-        let i = schema.index_of(&name).map_err(|_| {
-            argument(
-                "maximize",
-                format!("`{name}` is not a column of the results"),
-            )
-        })?;
+        let i = schema
+            .index_of(&name)
+            .map_err(|_| argument("maximize", not_a_column(table, &name, "the results")))?;
         let v = arrow::compute::cast(&cols[i], &DataType::Float64)
             .map_err(|e| Error::Run(e.to_string()))?;
         let v = v

@@ -304,34 +304,19 @@ pub fn minimisation_values(
     table: &arrow::record_batch::RecordBatch,
     objectives: &[Objective],
 ) -> Result<Vec<Vec<f64>>, String> {
-    use arrow::array::{Array, AsArray};
-    use arrow::datatypes::{DataType, Float64Type, UInt32Type, UInt64Type};
+    use super::filter::not_a_column;
     let cols: Vec<Vec<f64>> = objectives
         .iter()
         .map(|o| {
             let c = table
                 .column_by_name(&o.column)
-                .ok_or_else(|| format!("`{}` is not a column of the dataset", o.column))?;
+                .ok_or_else(|| not_a_column(table, &o.column, "the dataset"))?;
             let sign = if o.maximize { -1.0 } else { 1.0 };
-            let v = |i: usize| -> Option<f64> {
-                if c.is_null(i) {
-                    return None;
-                }
-                match c.data_type() {
-                    DataType::Float64 => Some(c.as_primitive::<Float64Type>().value(i)),
-                    DataType::UInt32 => Some(c.as_primitive::<UInt32Type>().value(i) as f64),
-                    DataType::UInt64 => Some(c.as_primitive::<UInt64Type>().value(i) as f64),
-                    _ => None,
-                }
-            };
-            if !matches!(
-                c.data_type(),
-                DataType::Float64 | DataType::UInt32 | DataType::UInt64
-            ) {
+            if !super::summary::is_number_type(c.data_type()) {
                 return Err(format!("`{}` is not a numeric column", o.column));
             }
             Ok((0..table.num_rows())
-                .map(|i| v(i).map_or(f64::NAN, |x| sign * x))
+                .map(|i| super::summary::number_at(c.as_ref(), i).map_or(f64::NAN, |x| sign * x))
                 .collect())
         })
         .collect::<Result<_, String>>()?;

@@ -4,7 +4,7 @@
 //! (A(8) or VDV). Found on the study's speed axis by linear interpolation between the speeds
 //! that bracket the first crossing, or refined inside that bracket by bisection over extra runs.
 
-use crate::engine::cpu::{run_at_speed, run_range, CpuPrecision, Prepared};
+use crate::engine::cpu::{run_at_speed, run_range_until, CpuPrecision, Prepared};
 use crate::engine::Status;
 use crate::study::plan::Plan;
 use rayon::prelude::*;
@@ -211,10 +211,42 @@ pub fn ride_limits<R: CpuPrecision>(
     method: Method,
     tolerance_kmh: f64,
 ) -> Vec<RideLimit> {
+    ride_limits_reporting::<R>(plan, target, method, tolerance_kmh, &|_| {})
+}
+
+/// Where a ride-limit search stands, as [`ride_limits_reporting`] reports it (from any of the
+/// pool's threads).
+#[derive(Clone, Copy, Debug)]
+pub enum SearchProgress {
+    /// Run-steps done of the plan's runs along the speed axis.
+    Runs { run_steps: u64, total: u64 },
+    /// (design, terrain case) pairs whose bisection is done.
+    Bisect { pairs: u64, total: u64 },
+}
+
+/// [`ride_limits`], telling `progress` how far it is: as the engine finishes lane groups of the
+/// speed-axis runs, then after each pair's bisection.
+pub fn ride_limits_reporting<R: CpuPrecision>(
+    plan: &Plan,
+    target: &Target,
+    method: Method,
+    tolerance_kmh: f64,
+    progress: &(dyn Fn(SearchProgress) + Sync),
+) -> Vec<RideLimit> {
+    use std::sync::atomic::{AtomicU64, Ordering};
     let threshold = target.threshold();
     // The search reads no spectrum: its runs go without the seat bands.
     let prepared = Prepared::<R>::with_bands(plan, false);
-    let results = run_range(plan, &prepared, 0..plan.runs());
+    let (done, total) = (AtomicU64::new(0), plan.size.run_steps);
+    let results = run_range_until(plan, &prepared, 0..plan.runs(), &|n| {
+        if n > 0 {
+            let run_steps = done.fetch_add(n, Ordering::Relaxed) + n;
+            progress(SearchProgress::Runs { run_steps, total });
+        }
+        false
+    })
+    .expect("never stops");
+    let pairs_done = AtomicU64::new(0);
     let mut order: Vec<usize> = (0..plan.speeds_kmh.len()).collect();
     order.sort_by(|&a, &b| plan.speeds_kmh[a].total_cmp(&plan.speeds_kmh[b]));
     let speeds: Vec<f64> = order.iter().map(|&i| plan.speeds_kmh[i]).collect();
@@ -233,7 +265,8 @@ pub fn ride_limits<R: CpuPrecision>(
             })
             .flatten()
     };
-    (0..plan.designs.len() as u64 * n_terrains)
+    let pairs = plan.designs.len() as u64 * n_terrains;
+    (0..pairs)
         .into_par_iter()
         .map(|pair| {
             let (design_id, terrain_id) = (pair / n_terrains, pair % n_terrains);
@@ -261,6 +294,13 @@ pub fn ride_limits<R: CpuPrecision>(
                     }
                 },
             };
+            if method == Method::Bisect {
+                let done = pairs_done.fetch_add(1, Ordering::Relaxed) + 1;
+                progress(SearchProgress::Bisect {
+                    pairs: done,
+                    total: pairs,
+                });
+            }
             RideLimit {
                 design_id,
                 terrain_id,

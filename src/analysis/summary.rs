@@ -8,7 +8,7 @@ use crate::metrics::FLOAT_METRICS;
 use crate::model::in_plane::PITCH_METRICS;
 use crate::output::arrow::BOUNDARY_COLUMNS;
 use arrow::array::{Array, ArrayRef, AsArray, Float64Array, StringArray, UInt64Array};
-use arrow::datatypes::{DataType, Field, Float64Type, Schema, UInt32Type, UInt64Type};
+use arrow::datatypes::{DataType, Field, Float64Type, Int64Type, Schema, UInt32Type, UInt64Type};
 use arrow::record_batch::RecordBatch;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -89,6 +89,7 @@ fn key_of(col: &ArrayRef, i: usize, name: &str) -> Result<Key> {
     Ok(match col.data_type() {
         DataType::UInt64 => Key::Int(col.as_primitive::<UInt64Type>().value(i)),
         DataType::UInt32 => Key::Int(col.as_primitive::<UInt32Type>().value(i) as u64),
+        DataType::Int64 => Key::Num(ordered(col.as_primitive::<Int64Type>().value(i) as f64)),
         DataType::Float64 => Key::Num(ordered(col.as_primitive::<Float64Type>().value(i))),
         DataType::Utf8 => Key::Str(col.as_string::<i32>().value(i).to_string()),
         t => {
@@ -99,16 +100,28 @@ fn key_of(col: &ArrayRef, i: usize, name: &str) -> Result<Key> {
     })
 }
 
-/// A metric's value in row i as f64 (None when null).
-fn value_of(col: &ArrayRef, i: usize) -> Option<f64> {
+/// A numeric cell as f64: the result tables' number columns (Float64 metrics and factors,
+/// Int64 index factors such as `terrain.realisation`, UInt64 ids, UInt32 counts); None when
+/// null or not a number.
+pub fn number_at(col: &dyn Array, i: usize) -> Option<f64> {
     if col.is_null(i) {
         return None;
     }
     match col.data_type() {
         DataType::Float64 => Some(col.as_primitive::<Float64Type>().value(i)),
+        DataType::Int64 => Some(col.as_primitive::<Int64Type>().value(i) as f64),
+        DataType::UInt64 => Some(col.as_primitive::<UInt64Type>().value(i) as f64),
         DataType::UInt32 => Some(col.as_primitive::<UInt32Type>().value(i) as f64),
         _ => None,
     }
+}
+
+/// Whether a column holds numbers [`number_at`] reads.
+pub fn is_number_type(t: &DataType) -> bool {
+    matches!(
+        t,
+        DataType::Float64 | DataType::Int64 | DataType::UInt64 | DataType::UInt32
+    )
 }
 
 /// The 95th percentile by linear interpolation between order statistics (Hyndman & Fan type 7,
@@ -155,7 +168,14 @@ pub fn group_rows(table: &RecordBatch, by: &[String]) -> Result<Vec<Vec<usize>>>
         .map(|name| {
             table.column_by_name(name).ok_or_else(|| Error::Argument {
                 name: "by",
-                message: format!("expected a column of the results, got `{name}`"),
+                message: format!(
+                    "expected a column of the results, got `{name}`{}",
+                    crate::text::did_you_mean(
+                        name,
+                        table.schema().fields().iter().map(|f| f.name().as_str())
+                    )
+                    .map_or(String::new(), |h| format!("; {h}"))
+                ),
             })
         })
         .collect::<Result<_>>()?;
@@ -259,7 +279,7 @@ pub fn summarize_as(
             .map(|rows| {
                 let mut v: Vec<f64> = rows
                     .iter()
-                    .filter_map(|&r| value_of(c, r))
+                    .filter_map(|&r| number_at(c.as_ref(), r))
                     .map(|x| sign * x)
                     .collect();
                 let [mean, std, p95, worst] = statistics(&mut v);
@@ -302,6 +322,7 @@ pub fn cell(c: &ArrayRef, i: usize) -> String {
     match c.data_type() {
         DataType::UInt64 => c.as_primitive::<UInt64Type>().value(i).to_string(),
         DataType::UInt32 => c.as_primitive::<UInt32Type>().value(i).to_string(),
+        DataType::Int64 => c.as_primitive::<Int64Type>().value(i).to_string(),
         DataType::Float64 => format!("{:.6}", c.as_primitive::<Float64Type>().value(i))
             .trim_end_matches('0')
             .trim_end_matches('.')

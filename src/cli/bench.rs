@@ -53,6 +53,52 @@ pub struct BenchOptions {
     pub bands: bool,
     /// The f32 lane width (default: `LaneWidth::detect`, eight AVX2 lanes where the processor has AVX2).
     pub lane_width: Option<LaneWidth>,
+    /// Print the measurements as JSON at the end instead of the tables as they are measured.
+    pub json: bool,
+}
+
+/// One measurement: an engine's run-steps per second on one size of one model.
+#[derive(serde::Serialize)]
+struct Measured {
+    model: String,
+    engine: String,
+    bands: bool,
+    runs: u64,
+    run_steps: u64,
+    seconds: f64,
+    run_steps_per_s: f64,
+}
+
+/// A ratio of two measurements of one run: the CPU f32 engine's time over a GPU's (`ratio`
+/// below 1: the GPU is faster), or an engine's time with the seat bands over without.
+#[derive(serde::Serialize)]
+struct Ratio {
+    model: String,
+    runs: u64,
+    engine: String,
+    what: &'static str,
+    ratio: f64,
+}
+
+/// Everything `bench --json` prints.
+#[derive(serde::Serialize)]
+struct Report {
+    workload: String,
+    cpu_threads: usize,
+    lane_width: &'static str,
+    steps_per_run: u32,
+    measurements: Vec<Measured>,
+    ratios: Vec<Ratio>,
+    gpu_startup: Vec<GpuStartup>,
+}
+
+/// A GPU's start-up: device, the pipelines compiled for the measurements, first dispatch.
+#[derive(serde::Serialize)]
+struct GpuStartup {
+    adapter: String,
+    seconds_before_first_dispatch: f64,
+    first_dispatch_s: Option<f64>,
+    summary: String,
 }
 
 pub fn bench(o: &BenchOptions) -> Result<()> {
@@ -77,27 +123,71 @@ pub fn bench(o: &BenchOptions) -> Result<()> {
     let gpus: Vec<GpuEngine> = if cpu_only {
         Vec::new()
     } else {
-        (0..adapters().len())
-            .filter_map(|i| GpuEngine::with_adapter(i).ok())
-            .collect()
+        super::quiet::without_driver_messages(super::quiet::on(), || {
+            (0..adapters().len())
+                .filter_map(|i| GpuEngine::with_adapter(i).ok())
+                .collect()
+        })
     };
-    println!(
-        "workload: on-off sky-hook, ideal valve, paper course at 40 km/h, {steps} steps per run; cpu engine on {} threads, f32 in {}; fastest of 3 below 5e7 run-steps{}",
-        pool.current_num_threads(),
-        width.as_str(),
-        if bands { "; each engine without and with the seat's 1/3-octave bands" } else { "" }
-    );
-    for &model in &o.models {
-        bench_model(&pool, &gpus, model, sizes, steps, bands, width)?;
+    let mut report = Report {
+        workload: format!(
+            "on-off sky-hook, ideal valve, paper course at 40 km/h, {steps} steps per run{}",
+            if bands {
+                "; each engine without and with the seat's 1/3-octave bands"
+            } else {
+                ""
+            }
+        ),
+        cpu_threads: pool.current_num_threads(),
+        lane_width: width.as_str(),
+        steps_per_run: steps,
+        measurements: Vec::new(),
+        ratios: Vec::new(),
+        gpu_startup: Vec::new(),
+    };
+    let text = !o.json;
+    if text {
+        say!(
+            "workload: {}; cpu engine on {} threads, f32 in {}; fastest of 3 below 5e7 run-steps",
+            report.workload,
+            report.cpu_threads,
+            report.lane_width
+        );
     }
-    // Each GPU's start-up: device, the pipelines compiled for the tables above, first dispatch.
+    for &model in &o.models {
+        bench_model(
+            &pool,
+            &gpus,
+            model,
+            sizes,
+            steps,
+            bands,
+            width,
+            text,
+            &mut report,
+        )?;
+    }
     for g in &gpus {
-        println!("{} on {}", g.startup().summary(), g.adapter.name);
+        let s = g.startup();
+        if text {
+            say!("{} on {}", s.summary(), g.adapter.name);
+        }
+        report.gpu_startup.push(GpuStartup {
+            adapter: g.adapter.label(),
+            seconds_before_first_dispatch: s.before_dispatch_s(),
+            first_dispatch_s: s.first_dispatch_s,
+            summary: s.summary(),
+        });
+    }
+    if o.json {
+        super::print_json(&report)?;
     }
     Ok(())
 }
 
-/// One model's table: every size on every engine, and the ratios.
+/// One model's table: every size on every engine, and the ratios, printed as measured when
+/// `text` and added to `report`.
+#[allow(clippy::too_many_arguments)]
 fn bench_model(
     pool: &rayon::ThreadPool,
     gpus: &[GpuEngine],
@@ -106,15 +196,19 @@ fn bench_model(
     steps: u32,
     bands: bool,
     width: LaneWidth,
+    text: bool,
+    report: &mut Report,
 ) -> Result<()> {
-    println!(
-        "{:<48} {:>8} {:>12} {:>9} {:>14}",
-        format!("{} engine", model.name()),
-        "runs",
-        "run-steps",
-        "seconds",
-        "run-steps/s"
-    );
+    if text {
+        say!(
+            "{:<48} {:>8} {:>12} {:>9} {:>14}",
+            format!("{} engine", model.name()),
+            "runs",
+            "run-steps",
+            "seconds",
+            "run-steps/s"
+        );
+    }
     let variants: &[bool] = if bands { &[false, true] } else { &[false] };
     for &runs in sizes {
         let planned = runs * steps as u64;
@@ -153,30 +247,57 @@ fn bench_model(
                 measured.push((format!("gpu f32 {}", g.adapter.name), m));
             }
             for (name, (n, s)) in measured {
-                println!(
-                    "{:<48} {runs:>8} {n:>12} {s:>9.3} {:>14.4e}",
-                    format!("{name}{suffix}"),
-                    n as f64 / s
-                );
+                if text {
+                    say!(
+                        "{:<48} {runs:>8} {n:>12} {s:>9.3} {:>14.4e}",
+                        format!("{name}{suffix}"),
+                        n as f64 / s
+                    );
+                }
+                report.measurements.push(Measured {
+                    model: model.name(),
+                    engine: name.clone(),
+                    bands: with_bands,
+                    runs,
+                    run_steps: n,
+                    seconds: s,
+                    run_steps_per_s: n as f64 / s,
+                });
                 rates.push((name, with_bands, n as f64 / s));
             }
         }
         let plain: Vec<&(String, bool, f64)> = rates.iter().filter(|r| !r.1).collect();
         for (name, _, rate) in plain.iter().skip(2) {
-            println!(
-                "  ratio cpu f32 / {name} at {runs} runs: {:.3}",
-                plain[0].2 / rate
-            );
+            let ratio = plain[0].2 / rate;
+            if text {
+                say!("  ratio cpu f32 / {name} at {runs} runs: {ratio:.3}");
+            }
+            report.ratios.push(Ratio {
+                model: model.name(),
+                runs,
+                engine: name.clone(),
+                what: "cpu f32 run-steps/s over this engine's",
+                ratio,
+            });
         }
         for (name, _, with) in rates.iter().filter(|r| r.1) {
             let without = plain
                 .iter()
                 .find(|r| &r.0 == name)
                 .map_or(f64::NAN, |r| r.2);
-            println!(
-                "  cost of the bands on {name} at {runs} runs: {:.2}x the run-steps time",
-                without / with
-            );
+            let ratio = without / with;
+            if text {
+                say!(
+                    "  cost of the bands on {name} at {runs} runs: {ratio:.2}x the run-steps time"
+                );
+            }
+            report.ratios.push(Ratio {
+                model: model.name(),
+                runs,
+                engine: name.clone(),
+                what: "time with the seat bands over without",
+                ratio,
+            });
         }
     }
     Ok(())

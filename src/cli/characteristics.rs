@@ -171,11 +171,11 @@ pub fn characteristics(study_path: &Path, output: &Path, plot: Option<&Path>) ->
         write_svg(&svg, &curves_svg(&study.info.name, &c))?;
     }
 
-    println!(
+    say!(
         "characteristics of `{}` at static (f64)",
         terminal_safe(&study.info.name)
     );
-    let row = |name: &str, value: String, note: &str| println!("  {name:<34} {value:>14}  {note}");
+    let row = |name: &str, value: String, note: &str| say!("  {name:<34} {value:>14}  {note}");
     row(
         "travel, full rebound to full bump",
         format!("{:.3} m", lin.travel_max_m),
@@ -270,7 +270,7 @@ pub fn characteristics(study_path: &Path, output: &Path, plot: Option<&Path>) ->
             "linearised in-plane model",
         );
     }
-    println!("curves -> {}", output.display());
+    say!("curves -> {}", output.display());
     Ok(())
 }
 

@@ -6,20 +6,53 @@ use super::thread_pool;
 use hydrogas::engine::cpu::{run_range_until, CpuPrecision, Prepared};
 use hydrogas::engine::Precision;
 use hydrogas::error::Result;
-use hydrogas::study::facts::axis_summary;
+use hydrogas::study::facts::{axis_summary, facts};
 use hydrogas::study::limits::{bytes_label, cpu_holding, GPU_HOLDING};
 use hydrogas::study::plan::{Axis, DesignState, Plan};
 use std::path::Path;
 use std::time::Instant;
 
+/// `hydrogas check`: the plan as text, as JSON (`--json`: [`facts`] with the warnings and the
+/// time estimate), or under `-q` only its warnings on stderr.
 pub fn check(
     study_path: &Path,
     points: Option<&Path>,
     precision: Precision,
     threads: Option<usize>,
+    json: bool,
 ) -> Result<()> {
     let plan = super::run::plan_with_points(study_path, points)?;
     let pool = thread_pool(threads)?;
+    let sample_warning = sample_warning(&plan);
+    let design_warnings = design_warnings(&plan);
+    if json {
+        let mut out = facts(&plan);
+        out["warnings"] = sample_warning
+            .iter()
+            .chain(&design_warnings)
+            .cloned()
+            .collect::<Vec<_>>()
+            .into();
+        out["estimate"] = match estimate(&plan, &pool, precision) {
+            None => serde_json::Value::Null,
+            Some(e) => serde_json::json!({
+                "seconds": e.seconds,
+                "lower_bound": e.rate.is_none(),
+                "run_steps_per_s": e.rate,
+                "precision": precision.as_str(),
+                "threads": e.threads,
+                "calibration_runs": e.runs,
+                "calibration_run_steps": e.timed,
+            }),
+        };
+        return super::print_json(&out);
+    }
+    if super::quiet::on() {
+        for w in sample_warning.iter().chain(&design_warnings) {
+            eprintln!("warning: {w}");
+        }
+        return Ok(());
+    }
     let info = &plan.study.info;
     println!(
         "study      {} ({})",
@@ -59,18 +92,8 @@ pub fn check(
             "sample     {points} points by {}{how}",
             spec.method.as_str()
         );
-        // Sobol' points (Saltelli's rows too) fill every dyadic stratum at powers of two.
-        let base = match spec.method {
-            Method::Sobol => Some(points),
-            Method::Saltelli => Some(spec.count),
-            _ => None,
-        };
-        if let Some(n) = base.filter(|n| !n.is_power_of_two()) {
-            println!(
-                "warning    a Sobol' sequence is balanced in every stratum only at a power of two points; {n} is not (take {} or {})",
-                n.next_power_of_two() / 2,
-                n.next_power_of_two()
-            );
+        if let Some(w) = &sample_warning {
+            println!("warning    {w}");
         }
     }
     if let Some(p) = &plan.points {
@@ -103,21 +126,8 @@ pub fn check(
     };
     println!("speeds     {}  {listed} km/h", speeds.len());
     println!("runs       {}", plan.runs());
-    let (mut invalid, mut no_eq) = (Vec::new(), Vec::new());
-    for (i, d) in plan.designs.iter().enumerate() {
-        match &d.state {
-            DesignState::Invalid(m) => invalid.push((i, m)),
-            DesignState::NoEquilibrium(m) => no_eq.push((i, m)),
-            DesignState::Ready(..) => {}
-        }
-    }
-    for (label, list) in [("invalid", &invalid), ("no_equilibrium", &no_eq)] {
-        if let Some((i, m)) = list.first() {
-            println!(
-                "warning    {} designs will be `{label}`; design {i}: {m}",
-                list.len()
-            );
-        }
+    for w in &design_warnings {
+        println!("warning    {w}");
     }
     let size = &plan.size;
     if size.run_steps > 0 {
@@ -170,28 +180,106 @@ pub fn check(
         bytes_label(size.runs.saturating_mul(size.row_bytes)),
         size.row_bytes
     );
-    if size.run_steps > 0 {
-        let threads = pool.current_num_threads();
-        let (runs, timed) = calibration_runs(&plan);
-        let rate = pool.install(|| match precision {
-            Precision::F32 => calibrate::<f32>(&plan, runs),
-            Precision::F64 => calibrate::<f64>(&plan, runs),
-        });
-        match rate {
-            Some(rate) => println!(
-                "estimate   {:.1} s on the CPU engine ({}, {threads} threads; {rate:.3e} run-steps/s measured on the first {runs} runs)",
-                size.run_steps as f64 / rate,
-                precision.as_str(),
-            ),
-            None => println!(
-                "estimate   more than {:.0} s on the CPU engine ({}, {threads} threads: the first {runs} runs, {timed} run-steps, took more than {CALIBRATION_S} s)",
-                size.run_steps as f64 * CALIBRATION_S / timed as f64,
-                precision.as_str(),
-            ),
-        }
+    match estimate(&plan, &pool, precision) {
+        Some(Estimate {
+            seconds,
+            rate: Some(rate),
+            threads,
+            runs,
+            ..
+        }) => println!(
+            "estimate   {seconds:.1} s on the CPU engine ({}, {threads} threads; {rate:.3e} run-steps/s measured on the first {runs} runs)",
+            precision.as_str(),
+        ),
+        Some(Estimate {
+            seconds,
+            rate: None,
+            threads,
+            runs,
+            timed,
+        }) => println!(
+            "estimate   more than {seconds:.0} s on the CPU engine ({}, {threads} threads: the first {runs} runs, {timed} run-steps, took more than {CALIBRATION_S} s)",
+            precision.as_str(),
+        ),
+        None => {}
     }
     println!("ok");
     Ok(())
+}
+
+/// The warning of a Sobol' (or Saltelli) sample whose size is not a power of two.
+fn sample_warning(plan: &Plan) -> Option<String> {
+    use hydrogas::study::sample::Method;
+    let spec = plan.study.sample.as_ref()?;
+    let points = plan.design_axes.last().map_or(0, |a| a.values.len());
+    // Sobol' points (Saltelli's rows too) fill every dyadic stratum at powers of two.
+    let n = match spec.method {
+        Method::Sobol => points,
+        Method::Saltelli => spec.count,
+        _ => return None,
+    };
+    (!n.is_power_of_two()).then(|| {
+        format!(
+            "a Sobol' sequence is balanced in every stratum only at a power of two points; {n} is not (take {} or {})",
+            n.next_power_of_two() / 2,
+            n.next_power_of_two()
+        )
+    })
+}
+
+/// How many designs will be `invalid` or `no_equilibrium`, with the first of each and why.
+fn design_warnings(plan: &Plan) -> Vec<String> {
+    let (mut invalid, mut no_eq) = (Vec::new(), Vec::new());
+    for (i, d) in plan.designs.iter().enumerate() {
+        match &d.state {
+            DesignState::Invalid(m) => invalid.push((i, m)),
+            DesignState::NoEquilibrium(m) => no_eq.push((i, m)),
+            DesignState::Ready(..) => {}
+        }
+    }
+    [("invalid", &invalid), ("no_equilibrium", &no_eq)]
+        .into_iter()
+        .filter_map(|(label, list)| {
+            list.first()
+                .map(|(i, m)| format!("{} designs will be `{label}`; design {i}: {m}", list.len()))
+        })
+        .collect()
+}
+
+/// The time estimate: the plan's run-steps at the rate measured on its first runs.
+struct Estimate {
+    /// Seconds of the whole study; a lower bound when `rate` is None.
+    seconds: f64,
+    /// Run-steps per second measured, None when the first runs took more than
+    /// [`CALIBRATION_S`].
+    rate: Option<f64>,
+    threads: usize,
+    /// The runs timed and their run-steps.
+    runs: u64,
+    timed: u64,
+}
+
+/// The [`Estimate`] of `plan` on the CPU engine in `precision`; None for a plan without steps.
+fn estimate(plan: &Plan, pool: &rayon::ThreadPool, precision: Precision) -> Option<Estimate> {
+    let total = plan.size.run_steps;
+    if total == 0 {
+        return None;
+    }
+    let (runs, timed) = calibration_runs(plan);
+    let rate = pool.install(|| match precision {
+        Precision::F32 => calibrate::<f32>(plan, runs),
+        Precision::F64 => calibrate::<f64>(plan, runs),
+    });
+    Some(Estimate {
+        seconds: match rate {
+            Some(rate) => total as f64 / rate,
+            None => total as f64 * CALIBRATION_S / timed as f64,
+        },
+        rate,
+        threads: pool.current_num_threads(),
+        runs,
+        timed,
+    })
 }
 
 /// Run-steps the time estimate measures: enough for a steady rate, few enough to take well
@@ -216,7 +304,7 @@ fn calibration_runs(plan: &Plan) -> (u64, u64) {
 fn calibrate<R: CpuPrecision>(plan: &Plan, runs: u64) -> Option<f64> {
     let prepared = Prepared::<R>::new(plan);
     let start = Instant::now();
-    let late = || start.elapsed().as_secs_f64() > CALIBRATION_S;
+    let late = |_: u64| start.elapsed().as_secs_f64() > CALIBRATION_S;
     let steps: u64 = run_range_until(plan, &prepared, 0..runs, &late)?
         .iter()
         .map(|r| r.steps as u64)

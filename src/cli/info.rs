@@ -1,53 +1,72 @@
 //! `hydrogas info`: the GPU adapters wgpu sees and the CPU engine's resources.
 
 use super::thread_pool;
-use hydrogas::engine::gpu::{adapters, pipeline_cache_dir, PIPELINE_CACHE_DIR_ENV};
+use hydrogas::engine::gpu::{adapters, pipeline_cache_dir, AdapterSummary, PIPELINE_CACHE_DIR_ENV};
+use hydrogas::engine::lanes::LaneWidth;
 use hydrogas::error::Result;
 
-pub fn info(threads: Option<usize>) -> Result<()> {
-    let list = adapters();
-    if list.is_empty() {
-        println!("gpu adapters: none (the GPU engine needs a Vulkan, Metal or DX12 adapter; lavapipe is one)");
+/// What `info` reports, as `--json` prints it.
+#[derive(serde::Serialize)]
+struct Info {
+    gpu_adapters: Vec<AdapterSummary>,
+    /// The pipeline cache's directory, None when off.
+    gpu_pipeline_cache: Option<std::path::PathBuf>,
+    cpu_threads: usize,
+    /// f32 runs per lane group of the CPU engine.
+    cpu_lanes: usize,
+    cpu_lane_width: &'static str,
+}
+
+pub fn info(threads: Option<usize>, json: bool) -> Result<()> {
+    let gpu_adapters = super::quiet::without_driver_messages(super::quiet::on(), adapters);
+    let pool = thread_pool(threads)?;
+    let width = LaneWidth::detect();
+    let info = Info {
+        gpu_adapters,
+        gpu_pipeline_cache: pipeline_cache_dir(),
+        cpu_threads: pool.current_num_threads(),
+        cpu_lanes: width.lanes(),
+        cpu_lane_width: width.as_str(),
+    };
+    if json {
+        return super::print_json(&info);
     }
-    for (i, a) in list.iter().enumerate() {
-        println!("gpu adapter {i}: {}", a.name);
-        println!(
+    if info.gpu_adapters.is_empty() {
+        say!("gpu adapters: none (the GPU engine needs a Vulkan, Metal or DX12 adapter; lavapipe is one)");
+    }
+    for (i, a) in info.gpu_adapters.iter().enumerate() {
+        say!("gpu adapter {i}: {}", a.name);
+        say!(
             "  type {}, backend {}, driver {}",
-            a.device_type, a.backend, a.driver
+            a.device_type,
+            a.backend,
+            a.driver
         );
-        println!("  SHADER_F64 {}", if a.shader_f64 { "yes" } else { "no" });
-        println!(
+        say!("  SHADER_F64 {}", if a.shader_f64 { "yes" } else { "no" });
+        say!(
             "  max storage binding {} B, workgroups per dimension {}, invocations per workgroup {}",
             a.max_storage_buffer_binding_size,
             a.max_compute_workgroups_per_dimension,
             a.max_compute_invocations_per_workgroup
         );
     }
-    match pipeline_cache_dir() {
-        Some(dir) => println!(
+    match &info.gpu_pipeline_cache {
+        Some(dir) => say!(
             "gpu pipeline cache: {} ({PIPELINE_CACHE_DIR_ENV} moves it; empty or off: none)",
             dir.display()
         ),
-        None => println!(
+        None => say!(
             "gpu pipeline cache: off ({PIPELINE_CACHE_DIR_ENV} empty or off, or no cache directory)"
         ),
     }
-    let pool = thread_pool(threads)?;
-    let width = hydrogas::engine::lanes::LaneWidth::detect();
-    println!(
+    say!(
         "cpu engine: {} threads (rayon); f32 runs {} per lane group, {}",
-        pool.current_num_threads(),
-        width.lanes(),
+        info.cpu_threads,
+        info.cpu_lanes,
         match width {
-            hydrogas::engine::lanes::LaneWidth::Avx512 => {
-                "compiled for AVX-512 (one 512-bit register per group)"
-            }
-            hydrogas::engine::lanes::LaneWidth::Avx2 => {
-                "compiled for AVX2 (one 256-bit register per group)"
-            }
-            hydrogas::engine::lanes::LaneWidth::Portable => {
-                "without AVX2 (the compiler's baseline vectors)"
-            }
+            LaneWidth::Avx512 => "compiled for AVX-512 (one 512-bit register per group)",
+            LaneWidth::Avx2 => "compiled for AVX2 (one 256-bit register per group)",
+            LaneWidth::Portable => "without AVX2 (the compiler's baseline vectors)",
         }
     );
     Ok(())

@@ -1,5 +1,14 @@
 //! Subcommands, one file each.
 
+/// `println!` unless `-q`: what a command reports on standard output.
+macro_rules! say {
+    ($($t:tt)*) => {
+        if !$crate::cli::quiet::on() {
+            println!($($t)*)
+        }
+    };
+}
+
 mod bench;
 mod characteristics;
 mod check;
@@ -29,6 +38,10 @@ use std::path::PathBuf;
     about = "Design-space explorer for semi-active hydro-gas suspensions"
 )]
 pub struct Cli {
+    /// Print nothing but warnings, errors and what `--json` asks for (files are written as
+    /// usual; `completions` and `man` still print what they make).
+    #[arg(short, long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -130,12 +143,19 @@ enum Command {
         /// Worker threads (default: all cores; at most four per core).
         #[arg(long)]
         threads: Option<usize>,
+        /// Print the plan as one JSON object (what the Python package's `check` returns, with
+        /// the warnings and the time estimate).
+        #[arg(long)]
+        json: bool,
     },
     /// GPU adapters (name, type, backend, SHADER_F64, limits) and the CPU engine's threads.
     Info {
         /// Worker threads (default: all cores; at most four per core).
         #[arg(long)]
         threads: Option<usize>,
+        /// Print the adapters and the CPU engine as one JSON object.
+        #[arg(long)]
+        json: bool,
     },
     /// Run-steps per second of the CPU engine (f32, f64) and of each GPU adapter.
     Bench {
@@ -160,6 +180,9 @@ enum Command {
         /// The CPU engine's f32 lane groups (default: eight AVX2 lanes where the processor has AVX2).
         #[arg(long)]
         lane_width: Option<hydrogas::engine::lanes::LaneWidth>,
+        /// Print every measurement and ratio as one JSON object once all are measured.
+        #[arg(long)]
+        json: bool,
     },
     /// Pareto fronts: non-dominated sorting of the rows (or of designs aggregated over terrain
     /// realisations with --robust) into ranked fronts, crowding distance, hypervolume against a
@@ -187,16 +210,19 @@ enum Command {
         /// (default: each objective's worst plus a tenth of its range).
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         reference: Option<Vec<f64>>,
-        /// Every row with its `pareto_rank`, `crowding_distance` and `knee` (Arrow IPC, or Parquet
-        /// for a name ending in `.parquet`).
+        /// Also write every row with its `pareto_rank`, `crowding_distance` and `knee` (Arrow
+        /// IPC, or Parquet for a name ending in `.parquet`).
         #[arg(short, long)]
-        output: PathBuf,
+        output: Option<PathBuf>,
         /// Also draw the front (two objectives) to this SVG file.
         #[arg(long)]
         plot: Option<PathBuf>,
         /// Largest number of front members printed per group.
         #[arg(long, default_value_t = 20)]
         rows: usize,
+        /// Print the fronts (what the text shows, at full precision) as one JSON object.
+        #[arg(long)]
+        json: bool,
     },
     /// One self-contained HTML page of a result file: the study, its size and run time, the
     /// fronts of comfort against working space per group, the best designs of each group, the
@@ -247,6 +273,10 @@ enum Command {
         /// Largest number of groups printed.
         #[arg(long, default_value_t = 40)]
         rows: usize,
+        /// Print the groups shown (keys, design factors, runs, the chosen metrics' statistics
+        /// at full precision) as one JSON object.
+        #[arg(long)]
+        json: bool,
     },
     /// Ride-limited speed: per design and terrain case, the speed at which the absorbed power
     /// at the seat reaches the limit (or a day's driving reaches a daily exposure value), on
@@ -410,7 +440,7 @@ fn print_table(lines: &[Vec<String>], indent: &str) {
             .zip(&widths)
             .map(|(c, w)| format!("{c:>w$}"))
             .collect();
-        println!("{indent}{}", cells.join("  "));
+        say!("{indent}{}", cells.join("  "));
     }
 }
 
@@ -451,8 +481,10 @@ fn man(path: &[String]) -> Result<()> {
             .ok_or_else(|| Error::Input {
                 file: "command line".into(),
                 message: format!(
-                    "argument `man`: `{part}` is not a command of `{}`; expected one of {}",
+                    "argument `man`: `{part}` is not a command of `{}`; {}expected one of {}",
                     name.replace('-', " "),
+                    hydrogas::text::did_you_mean(part, cmd.get_subcommands().map(|c| c.get_name()))
+                        .map_or(String::new(), |h| format!("{h} ")),
                     cmd.get_subcommands()
                         .map(|c| format!("`{}`", c.get_name()))
                         .collect::<Vec<_>>()
@@ -473,6 +505,8 @@ fn man(path: &[String]) -> Result<()> {
 }
 
 pub fn dispatch(cli: Cli) -> Result<()> {
+    let quiet = cli.quiet;
+    quiet::set(quiet);
     match cli.command {
         Command::Completions { shell } => {
             clap_complete::generate(shell, &mut command(), "hydrogas", &mut std::io::stdout());
@@ -482,11 +516,14 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Run {
             study,
             points,
-            run: args,
-        } => run::run(&study, points.as_deref(), &args),
+            run: mut args,
+        } => {
+            args.engine.quiet = quiet;
+            run::run(&study, points.as_deref(), &args)
+        }
         Command::Sensitivity {
             study,
-            run: args,
+            run: mut args,
             metrics,
             robust,
             bootstrap,
@@ -494,8 +531,11 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             indices,
             plot,
         } => sensitivity::sensitivity(&sensitivity::Args {
+            run: &{
+                args.engine.quiet = quiet;
+                args
+            },
             study: &study,
-            run: &args,
             metrics: &metrics,
             robust,
             bootstrap,
@@ -515,8 +555,12 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             reference,
             resume,
             compare,
-            engine,
+            mut engine,
         } => optimize::optimize(&optimize::Args {
+            engine: &{
+                engine.quiet = quiet;
+                engine
+            },
             study: &study,
             output: &output,
             minimize: &minimize,
@@ -528,15 +572,15 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             reference,
             resume,
             compare: compare.as_deref(),
-            engine: &engine,
         }),
         Command::Check {
             study,
             points,
             precision,
             threads,
-        } => check::check(&study, points.as_deref(), precision, threads),
-        Command::Info { threads } => info::info(threads),
+            json,
+        } => check::check(&study, points.as_deref(), precision, threads, json),
+        Command::Info { threads, json } => info::info(threads, json),
         Command::Bench {
             sizes,
             steps,
@@ -545,6 +589,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             bands,
             models,
             lane_width,
+            json,
         } => bench::bench(&bench::BenchOptions {
             models,
             sizes,
@@ -553,6 +598,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             cpu_only,
             bands,
             lane_width,
+            json,
         }),
         Command::Pareto {
             datasets,
@@ -565,6 +611,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             output,
             plot,
             rows,
+            json,
         } => pareto::pareto(pareto::Args {
             datasets: &datasets,
             minimize: &minimize,
@@ -573,9 +620,10 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             by: by.as_deref(),
             robust,
             reference: reference.as_deref(),
-            output: &output,
+            output: output.as_deref(),
             plot: plot.as_deref(),
             rows,
+            json,
         }),
         Command::Report {
             dataset,
@@ -618,7 +666,15 @@ pub fn dispatch(cli: Cli) -> Result<()> {
             output,
             metrics,
             rows,
-        } => summarize::summarize(&datasets, &by, output.as_deref(), &metrics, rows),
+            json,
+        } => summarize::summarize(&summarize::Args {
+            datasets: &datasets,
+            by: &by,
+            output: output.as_deref(),
+            metrics: &metrics,
+            rows,
+            json,
+        }),
         Command::RideLimit {
             study,
             output,
@@ -669,15 +725,82 @@ pub fn dispatch(cli: Cli) -> Result<()> {
     }
 }
 
+/// Prints `value` as pretty JSON on standard output (`--json`), whatever `-q` says.
+fn print_json(value: &impl serde::Serialize) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| Error::Run(format!("writing JSON: {e}")))?;
+    println!("{text}");
+    Ok(())
+}
+
+/// A number for JSON: a finite value as itself, ±infinity as the strings `"inf"` / `"-inf"`,
+/// NaN and none as null.
+fn json_number(v: Option<f64>) -> serde_json::Value {
+    match v {
+        Some(x) if x.is_finite() => x.into(),
+        Some(x) if x.is_infinite() => (if x > 0.0 { "inf" } else { "-inf" }).into(),
+        _ => serde_json::Value::Null,
+    }
+}
+
+/// The cell of column `name` at `row` for JSON: integers and strings as themselves, floats by
+/// [`json_number`], null (or no such column) as null.
+fn json_cell(
+    table: &arrow::record_batch::RecordBatch,
+    name: &str,
+    row: usize,
+) -> serde_json::Value {
+    use arrow::array::{Array, AsArray};
+    use arrow::datatypes::{DataType, Float64Type, Int64Type, UInt32Type, UInt64Type};
+    let Some(c) = table.column_by_name(name) else {
+        return serde_json::Value::Null;
+    };
+    if c.is_null(row) {
+        return serde_json::Value::Null;
+    }
+    match c.data_type() {
+        DataType::Float64 => json_number(Some(c.as_primitive::<Float64Type>().value(row))),
+        DataType::UInt64 => c.as_primitive::<UInt64Type>().value(row).into(),
+        DataType::UInt32 => c.as_primitive::<UInt32Type>().value(row).into(),
+        DataType::Int64 => c.as_primitive::<Int64Type>().value(row).into(),
+        DataType::Boolean => c.as_boolean().value(row).into(),
+        DataType::Utf8 => c.as_string::<i32>().value(row).into(),
+        _ => hydrogas::analysis::summary::cell(c, row).into(),
+    }
+}
+
 /// The rows of result files and dataset directories for an analysis
 /// ([`hydrogas::output::reader::read_results`]), with its warnings (also printed on stderr).
+/// `needed` names the columns arguments ask for, as (argument, column): each is read, and one
+/// the results lack is a bad argument naming the columns it may have meant.
 pub fn read_results(
     paths: &[PathBuf],
+    needed: &[(&str, String)],
     keep: impl Fn(&str) -> bool,
 ) -> Result<(arrow::record_batch::RecordBatch, Vec<String>)> {
-    let r = hydrogas::output::reader::read_results(paths, keep)?;
+    let r = hydrogas::output::reader::read_results(paths, |n| {
+        keep(n) || needed.iter().any(|(_, c)| c == n)
+    })?;
     for w in &r.warnings {
         eprintln!("warning: {}", hydrogas::text::terminal_safe(w));
+    }
+    for (arg, c) in needed {
+        if !r.columns.iter().any(|n| n == c) {
+            let hint = hydrogas::text::did_you_mean(c, r.columns.iter().map(String::as_str))
+                .map_or(String::new(), |h| format!("; {h}"));
+            return Err(Error::Input {
+                file: "command line".into(),
+                message: format!(
+                    "argument `{arg}`: `{}` is not a column of {}{hint}",
+                    hydrogas::text::terminal_safe(c),
+                    paths
+                        .iter()
+                        .map(|p| p.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            });
+        }
     }
     Ok((r.table, r.warnings))
 }

@@ -118,7 +118,7 @@ pub fn optimize(a: &Args) -> Result<()> {
                 .collect(),
         );
     }
-    println!(
+    say!(
         "front: {} designs after {} evaluations (hypervolume {} against {}):",
         front.num_rows(),
         outcome.history.last().map_or(0, |g| g.evaluations),
@@ -236,7 +236,7 @@ fn evaluated_points(dir: &Path, generations: usize, x: &str, y: &str) -> Result<
 /// The design of experiments `doe` judged as the optimiser judges its designs, its front's
 /// hypervolume against the optimiser's reference, both printed with their evaluations and time.
 fn compare(doe: &Path, problem: &Problem, outcome: &hydrogas::optimize::Outcome) -> Result<()> {
-    let (table, _) = super::read_results(&[doe.to_path_buf()], |_| true)?;
+    let (table, _) = super::read_results(&[doe.to_path_buf()], &[], |_| true)?;
     let (_, judged) = judge(&table, problem)?;
     let designs: Vec<Individual> = judged
         .into_iter()
@@ -295,7 +295,7 @@ fn compare(doe: &Path, problem: &Problem, outcome: &hydrogas::optimize::Outcome)
             },
         ],
     ];
-    println!("against the design of experiments {}:", doe.display());
+    say!("against the design of experiments {}:", doe.display());
     super::print_table(&lines, "  ");
     Ok(())
 }

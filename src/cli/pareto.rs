@@ -21,9 +21,10 @@ pub struct Args<'a> {
     pub by: Option<&'a str>,
     pub robust: Option<Robust>,
     pub reference: Option<&'a [f64]>,
-    pub output: &'a Path,
+    pub output: Option<&'a Path>,
     pub plot: Option<&'a Path>,
     pub rows: usize,
+    pub json: bool,
 }
 
 fn cli(message: String) -> Error {
@@ -48,25 +49,137 @@ pub fn pareto(a: Args) -> Result<()> {
         ));
     }
     let mut outputs = Outputs::new(a.datasets);
-    let target = outputs.file(a.output, "argument `-o`")?;
+    let target = a
+        .output
+        .map(|o| outputs.file(o, "argument `-o`"))
+        .transpose()?;
     let plot = a
         .plot
         .map(|p| outputs.file(p, "argument `--plot`"))
         .transpose()?;
-    let (table, _) =
-        super::read_results(a.datasets, |n| carried(n) || needed.iter().any(|c| c == n))?;
+    let mut asked: Vec<(&str, String)> = query
+        .objectives
+        .iter()
+        .map(|o| {
+            let arg = if o.maximize {
+                "--maximize"
+            } else {
+                "--minimize"
+            };
+            (arg, o.column.clone())
+        })
+        .collect();
+    asked.extend(query.by.iter().map(|b| ("--by", b.clone())));
+    asked.extend(
+        needed
+            .iter()
+            .filter(|c| !asked.iter().any(|(_, a)| a == *c))
+            .map(|c| ("--where", c.clone()))
+            .collect::<Vec<_>>(),
+    );
+    let (table, _) = super::read_results(a.datasets, &asked, carried)?;
     let fronts = fronts(table, &query)?;
-    let out = fronts.ranked()?;
-    let mut file = ResultFile::create(&target, &out.schema())?;
-    file.write(&out)?;
-    file.finish()?;
+    if let Some(target) = &target {
+        let out = fronts.ranked()?;
+        let mut file = ResultFile::create(target, &out.schema())?;
+        file.write(&out)?;
+        file.finish()?;
+    }
+    if let Some(svg) = &plot {
+        write_svg(svg, &hydrogas::plot::figures::front(&fronts)?)?;
+    }
+    if a.json {
+        let mut out = fronts_json(&fronts, a.rows);
+        out["output"] = target
+            .as_ref()
+            .map(|t| t.path().display().to_string())
+            .into();
+        out["plot"] = plot.as_ref().map(|t| t.path().display().to_string()).into();
+        return super::print_json(&out);
+    }
+    if super::quiet::on() {
+        return Ok(());
+    }
     print_fronts(&fronts, a.rows);
-    if let Some(svg) = plot {
-        write_svg(&svg, &hydrogas::plot::figures::front(&fronts)?)?;
+    if let Some(svg) = &plot {
         println!("plot       {}", svg.path().display());
     }
-    println!("wrote      {}", target.path().display());
+    if let Some(target) = &target {
+        println!("wrote      {}", target.path().display());
+    }
     Ok(())
+}
+
+/// The column that names a ranked row: `run_id`, or `design_id` for aggregated designs.
+fn id_column(table: &arrow::record_batch::RecordBatch) -> &'static str {
+    if table.column_by_name("run_id").is_some() {
+        "run_id"
+    } else {
+        "design_id"
+    }
+}
+
+/// The members of a group's first front, in the order of the first objective.
+fn front_members(f: &Fronts, members: &[usize]) -> Vec<usize> {
+    let mut front: Vec<usize> = members
+        .iter()
+        .copied()
+        .filter(|&i| f.analysis.rank[i] == 1)
+        .collect();
+    front.sort_by(|&x, &y| f.points[x][0].total_cmp(&f.points[y][0]));
+    front
+}
+
+/// What [`print_fronts`] prints, as JSON: the objectives, and per group its front's size,
+/// hypervolume, reference, knee and its first `rows` members with their objectives (in their
+/// own units and senses), crowding distance (`"inf"` at a front's ends) and knee.
+fn fronts_json(f: &Fronts, rows: usize) -> serde_json::Value {
+    use serde_json::json;
+    let id = id_column(&f.table);
+    let groups: Vec<_> = f
+        .analysis
+        .groups
+        .iter()
+        .zip(&f.groups)
+        .map(|(g, members)| {
+            let front = front_members(f, members);
+            let shown: Vec<_> = front
+                .iter()
+                .take(rows)
+                .map(|&i| {
+                    json!({
+                        "id": super::json_cell(&f.table, id, i),
+                        "objectives": f.objectives.iter().map(|o| super::json_cell(&f.table, &o.column, i)).collect::<Vec<_>>(),
+                        "crowding_distance": super::json_number(f.analysis.crowding[i]),
+                        "knee": f.analysis.knee[i],
+                    })
+                })
+                .collect();
+            json!({
+                "group": f.by.first().map(|b| json!({ "column": b, "value": super::json_cell(&f.table, b, g.first_row) })),
+                "rows": g.rows,
+                "ranked": g.ranked,
+                "front": g.front,
+                "hypervolume": super::json_number(g.hypervolume),
+                "reference": g.reference.iter().map(|&r| super::json_number(Some(r))).collect::<Vec<_>>(),
+                "knee": g.knee_row.map(|k| super::json_cell(&f.table, id, k)),
+                "members": shown,
+                "more_on_the_front": front.len().saturating_sub(rows),
+            })
+        })
+        .collect();
+    json!({
+        "objectives": f.objectives.iter().map(|o| json!({
+            "column": o.column,
+            "sense": if o.maximize { "max" } else { "min" },
+        })).collect::<Vec<_>>(),
+        "id_column": id,
+        "ranked": f.table.num_rows(),
+        "ranked_are": if id == "run_id" { "rows selected" } else { "aggregated designs" },
+        "from_rows": f.all_rows,
+        "robust": f.robust.map(|r| r.stat()),
+        "groups": groups,
+    })
 }
 
 fn print_fronts(f: &Fronts, rows: usize) {
@@ -75,7 +188,6 @@ fn print_fronts(f: &Fronts, rows: usize) {
         objectives,
         groups,
         analysis: a,
-        points,
         all_rows,
         ..
     } = f;
@@ -87,17 +199,13 @@ fn print_fronts(f: &Fronts, rows: usize) {
         "objectives {}  ({} {} from {all_rows} rows)",
         senses.join(", "),
         table.num_rows(),
-        if table.column_by_name("run_id").is_some() {
+        if id_column(table) == "run_id" {
             "rows selected"
         } else {
             "aggregated designs"
         }
     );
-    let id = if table.column_by_name("run_id").is_some() {
-        "run_id"
-    } else {
-        "design_id"
-    };
+    let id = id_column(table);
     for (g, members) in a.groups.iter().zip(groups) {
         let label = f
             .group_label(g)
@@ -114,12 +222,7 @@ fn print_fronts(f: &Fronts, rows: usize) {
                 value(table, id, k)
             ))
         );
-        let mut front: Vec<usize> = members
-            .iter()
-            .copied()
-            .filter(|&i| a.rank[i] == 1)
-            .collect();
-        front.sort_by(|&x, &y| points[x][0].total_cmp(&points[y][0]));
+        let front = front_members(f, members);
         let mut header = vec![id.to_string()];
         header.extend(objectives.iter().map(|o| o.column.clone()));
         header.push("crowding".into());

@@ -27,15 +27,15 @@ pub fn sweep(
         .map(Expr::parse)
         .transpose()
         .map_err(|m| cli(format!("argument `--where`: {m}")))?;
-    let mut needed = vec![x.to_string(), y.to_string(), "status".to_string()];
-    needed.extend(by.map(str::to_string));
-    needed.extend(filter.iter().flat_map(|f| f.columns()));
-    let (table, _) = super::read_results(datasets, |n| needed.iter().any(|c| c == n))?;
-    for c in needed.iter().filter(|c| c.as_str() != "status") {
-        if table.column_by_name(c).is_none() {
-            return Err(cli(format!("`{c}` is not a column of the dataset")));
-        }
-    }
+    let mut needed = vec![("--x", x.to_string()), ("--y", y.to_string())];
+    needed.extend(by.map(|b| ("--by", b.to_string())));
+    needed.extend(
+        filter
+            .iter()
+            .flat_map(|f| f.columns())
+            .map(|c| ("--where", c)),
+    );
+    let (table, _) = super::read_results(datasets, &needed, |n| n == "status")?;
     for (arg, c) in [("--x", x), ("--y", y)] {
         let t = table.column_by_name(c).map(|a| a.data_type().clone());
         if !t.as_ref().is_some_and(|t| t.is_numeric()) {
@@ -56,7 +56,7 @@ pub fn sweep(
         points,
     } = sweep_figure(&table, x, y, by)?;
     write_svg(&target, &svg)?;
-    println!(
+    say!(
         "plot       {} ({curves} series, {points} points)",
         target.path().display()
     );
@@ -99,7 +99,7 @@ pub fn exposure(
         ));
     }
     let column = BAND_COLUMNS[usize::from(weighted)];
-    let mut needed: Vec<String> = [
+    let needed: Vec<String> = [
         "run_id",
         "design_id",
         "status",
@@ -109,8 +109,12 @@ pub fn exposure(
     ]
     .map(str::to_string)
     .into();
-    needed.extend(filter.iter().flat_map(|f| f.columns()));
-    let (table, _) = super::read_results(datasets, |n| needed.iter().any(|c| c == n))?;
+    let asked: Vec<(&str, String)> = filter
+        .iter()
+        .flat_map(|f| f.columns())
+        .map(|c| ("--where", c))
+        .collect();
+    let (table, _) = super::read_results(datasets, &asked, |n| needed.iter().any(|c| c == n))?;
     if table.column_by_name(column).is_none() {
         return Err(cli(format!(
             "the results have no `{column}` column: run the study with `[exposure] bands = true`"
@@ -270,7 +274,7 @@ pub fn exposure(
         )],
     ));
     write_svg(&target, &svg)?;
-    println!(
+    say!(
         "plot       {} ({} spectra, {} boundary curves)",
         target.path().display(),
         n_curves,

@@ -33,3 +33,17 @@ pub fn without_driver_messages<T>(quiet: bool, f: impl FnOnce() -> T) -> T {
     }
     out
 }
+
+/// `-q`, set once from the command line before a command runs.
+static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Sets `-q` for the rest of the process.
+pub fn set(quiet: bool) {
+    QUIET.store(quiet, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Whether `-q` was given: commands then print nothing but warnings, errors and what `--json`
+/// asks for.
+pub fn on() -> bool {
+    QUIET.load(std::sync::atomic::Ordering::Relaxed)
+}

@@ -16,15 +16,8 @@ pub fn report(
     let log_path = run_log_path(dataset);
     let target =
         Outputs::new(&[dataset.to_path_buf(), log_path.clone()]).file(output, "argument `-o`")?;
-    let (table, warnings) = super::read_results(&[dataset.to_path_buf()], |_| true)?;
-    if let Some(b) = &by {
-        if table.column_by_name(b).is_none() {
-            return Err(Error::Argument {
-                name: "by",
-                message: format!("`{b}` is not a column of the results"),
-            });
-        }
-    }
+    let asked: Vec<(&str, String)> = by.iter().map(|b| ("--by", b.clone())).collect();
+    let (table, warnings) = super::read_results(&[dataset.to_path_buf()], &asked, |_| true)?;
     // The run log, if there is one: a regular file of at most 1 MiB (never a FIFO to wait on).
     let run_log = hydrogas::study::read_regular_file(&log_path, "the run log", 1 << 20)
         .ok()
@@ -46,7 +39,7 @@ pub fn report(
         e => e,
     })?;
     write_atomic(&target, page.html.as_bytes(), "the report")?;
-    println!(
+    say!(
         "report     {} ({} bytes: {} fronts, {} sweep figures, {} rows to explore{})",
         target.path().display(),
         page.html.len(),

@@ -6,12 +6,13 @@ use arrow::array::{ArrayRef, Float64Array, StringArray, UInt32Array, UInt64Array
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 use hydrogas::analysis::ride_limit::{
-    ride_limits, Criterion, Method, RideLimit, Target, ABSORBED_POWER_LIMIT_W,
+    ride_limits_reporting, Criterion, Method, RideLimit, SearchProgress, Target,
+    ABSORBED_POWER_LIMIT_W,
 };
 use hydrogas::engine::Precision;
 use hydrogas::error::{Error, Result};
 use hydrogas::metrics::exposure::REFERENCE_DAY_H;
-use hydrogas::output::arrow::axis_column;
+use hydrogas::output::arrow::{axis_column, axis_type};
 use hydrogas::output::file::ResultFile;
 use hydrogas::output::target::Outputs;
 use hydrogas::study::plan::Plan;
@@ -81,10 +82,28 @@ pub fn ride_limit(
     }
     let pool = thread_pool(threads)?;
     let start = Instant::now();
+    let meter = super::run::Meter::new(10.0);
+    let progress = |p: SearchProgress| match p {
+        SearchProgress::Runs { run_steps, total } => meter.show(
+            run_steps as f64 / total.max(1) as f64,
+            &format!("speed-axis runs: {run_steps} of {total} run-steps"),
+            false,
+        ),
+        SearchProgress::Bisect { pairs, total } => meter.show(
+            pairs as f64 / total.max(1) as f64,
+            &format!("bisection: {pairs} of {total} designs × terrain cases"),
+            pairs == total,
+        ),
+    };
     let limits = pool.install(|| match precision {
-        Precision::F32 => ride_limits::<f32>(&plan, &goal, method, tolerance_kmh),
-        Precision::F64 => ride_limits::<f64>(&plan, &goal, method, tolerance_kmh),
+        Precision::F32 => {
+            ride_limits_reporting::<f32>(&plan, &goal, method, tolerance_kmh, &progress)
+        }
+        Precision::F64 => {
+            ride_limits_reporting::<f64>(&plan, &goal, method, tolerance_kmh, &progress)
+        }
     });
+    meter.finish();
     let wall_s = start.elapsed().as_secs_f64();
     let batch = table(&plan, &limits, &goal, method, precision)?;
     let mut f = ResultFile::create(&target, &batch.schema())?;
@@ -102,7 +121,7 @@ pub fn ride_limit(
             )
             .map(|(a, &i)| format!("{} = {}", a.name, a.values[i]))
             .collect();
-        println!(
+        say!(
             "design {:>4}  terrain {:>4}  {:>12}  {}",
             l.design_id,
             l.terrain_id,
@@ -112,18 +131,21 @@ pub fn ride_limit(
         );
     }
     let runs: u64 = limits.iter().map(|l| l.runs as u64).sum();
-    eprintln!(
-        "{}: {} ride-limited speeds at {} ({}, {}) from {runs} runs in {wall_s:.2} s -> {}",
-        terminal_safe(&plan.study.info.name),
-        limits.len(),
-        goal.label(),
-        match method {
-            Method::Interpolate => "interpolated on the speed axis".to_string(),
-            Method::Bisect => format!("bisected to {} km/h", hydrogas::text::number(tolerance_kmh)),
-        },
-        precision.as_str(),
-        output.display()
-    );
+    if !super::quiet::on() {
+        eprintln!(
+            "{}: {} ride-limited speeds at {} ({}, {}) from {runs} runs in {wall_s:.2} s -> {}",
+            terminal_safe(&plan.study.info.name),
+            limits.len(),
+            goal.label(),
+            match method {
+                Method::Interpolate => "interpolated on the speed axis".to_string(),
+                Method::Bisect =>
+                    format!("bisected to {} km/h", hydrogas::text::number(tolerance_kmh)),
+            },
+            precision.as_str(),
+            output.display()
+        );
+    }
     Ok(())
 }
 
@@ -159,12 +181,8 @@ fn table(
                 .map(|(a, axis)| (axis, a, false)),
         );
     for (axis, a, is_design) in axes {
-        let t = if axis.is_numeric() {
-            DataType::Float64
-        } else {
-            DataType::Utf8
-        };
-        fields.push(Field::new(axis.name.clone(), t, false));
+        let t = axis_type(plan, axis);
+        fields.push(Field::new(axis.name.clone(), t.clone(), false));
         let idx = limits.iter().map(|l| {
             if is_design {
                 plan.designs[l.design_id as usize].axis_index[a]
@@ -172,7 +190,7 @@ fn table(
                 plan.terrains[l.terrain_id as usize].axis_index[a]
             }
         });
-        cols.push(axis_column(&axis.values, idx, axis.is_numeric()));
+        cols.push(axis_column(&axis.values, idx, &t));
     }
     fields.push(Field::new(
         "ride_limited_speed_kmh",

@@ -30,13 +30,16 @@ pub struct EngineArgs {
     /// up to 262144 runs; at most 2^20).
     #[arg(long)]
     pub batch_runs: Option<u64>,
-    /// No summary on stderr.
-    #[arg(long, short)]
+    /// `-q` (a global option): no notes, progress or summary on stderr.
+    #[arg(skip)]
     pub quiet: bool,
     /// When stderr is not a terminal, a progress line at most every this many seconds.
     #[arg(long, default_value_t = 10.0)]
     pub progress_every: f64,
 }
+
+/// Seconds between two redraws of the progress bar on a terminal.
+pub const TERMINAL_REDRAW_S: f64 = 0.2;
 
 impl EngineArgs {
     /// The run options of these arguments for results stored as `format`, progress redrawn
@@ -54,7 +57,11 @@ impl EngineArgs {
             threads: self.threads,
             batch_runs: self.batch_runs,
             format,
-            progress_every_s: if terminal { 0.0 } else { self.progress_every },
+            progress_every_s: if terminal {
+                TERMINAL_REDRAW_S
+            } else {
+                self.progress_every
+            },
             quiet: self.quiet,
         })
     }
@@ -271,29 +278,19 @@ impl Observer for Printer {
             return;
         }
         let (done, total) = (p.done, p.total.max(1));
-        let elapsed = p.elapsed_s.max(1e-9);
-        let rate = done as f64 / elapsed;
-        let left = if rate > 0.0 {
-            (total.saturating_sub(done)) as f64 / rate
-        } else {
-            f64::INFINITY
-        };
-        let fraction = done as f64 / total as f64;
-        let line = format!(
-            "progress: {done}/{total} runs ({:.1} %), {rate:.1} runs/s, {} left",
-            100.0 * fraction,
-            duration_label(left)
+        let rate = p.run_steps as f64 / p.elapsed_s.max(1e-9);
+        let text = format!(
+            "{:.1} % of the run-steps, {done}/{total} runs written, {rate:.2e} run-steps/s, {} left",
+            100.0 * p.fraction(),
+            duration_label(p.left_s())
         );
         if self.terminal {
-            const WIDTH: usize = 30;
-            let filled = ((fraction.clamp(0.0, 1.0) * WIDTH as f64) as usize).min(WIDTH);
-            let bar = format!("[{}{}]", "#".repeat(filled), ".".repeat(WIDTH - filled));
-            eprint!("\r{bar} {line}   ");
+            eprint!("\r{}", bar_line(p.fraction(), &text, terminal_columns()));
             if done >= total {
                 eprintln!();
             }
         } else {
-            eprintln!("{line}");
+            eprintln!("progress: {text}");
         }
     }
     fn stop(&self) -> Option<Stop> {
@@ -311,8 +308,137 @@ impl Observer for Printer {
     }
 }
 
+/// A progress line for work that reports from many threads (the ride-limit search): a bar
+/// redrawn on a terminal at most every [`TERMINAL_REDRAW_S`], else a plain line at most every
+/// `every_s` seconds; nothing under `-q`. A fraction below the last starts a new phase, whose
+/// time left is measured from its own start.
+pub struct Meter {
+    terminal: bool,
+    every_s: f64,
+    state: std::sync::Mutex<MeterState>,
+}
+
+struct MeterState {
+    /// When the line was last shown.
+    shown: Option<std::time::Instant>,
+    /// Whether it is left unfinished on the terminal.
+    open: bool,
+    phase_start: std::time::Instant,
+    fraction: f64,
+}
+
+impl Meter {
+    pub fn new(every_s: f64) -> Meter {
+        use std::io::IsTerminal;
+        Meter {
+            terminal: std::io::stderr().is_terminal(),
+            every_s,
+            state: std::sync::Mutex::new(MeterState {
+                shown: None,
+                open: false,
+                phase_start: std::time::Instant::now(),
+                fraction: 0.0,
+            }),
+        }
+    }
+
+    /// Shows `what` at `fraction` done with the time left at the rate so far; `force` shows it
+    /// whatever the time since the last.
+    pub fn show(&self, fraction: f64, what: &str, force: bool) {
+        if super::quiet::on() {
+            return;
+        }
+        let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        let now = std::time::Instant::now();
+        if fraction < st.fraction {
+            st.phase_start = now;
+        }
+        st.fraction = fraction;
+        let every = if self.terminal {
+            TERMINAL_REDRAW_S
+        } else {
+            self.every_s
+        };
+        if !force
+            && st
+                .shown
+                .is_some_and(|t| now.duration_since(t).as_secs_f64() < every)
+        {
+            return;
+        }
+        let elapsed = now.duration_since(st.phase_start).as_secs_f64();
+        let left = if fraction > 0.0 {
+            elapsed * (1.0 - fraction) / fraction
+        } else {
+            f64::INFINITY
+        };
+        let text = format!(
+            "{what} ({:.1} %), {} left",
+            100.0 * fraction,
+            duration_label(left)
+        );
+        if self.terminal {
+            eprint!("\r{}", bar_line(fraction, &text, terminal_columns()));
+        } else {
+            eprintln!("progress: {text}");
+        }
+        st.shown = Some(now);
+        st.open = self.terminal;
+    }
+
+    /// Ends an unfinished terminal line before other output.
+    pub fn finish(&self) {
+        let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        if st.open {
+            eprintln!();
+            st.open = false;
+        }
+    }
+}
+
+/// The columns of the terminal standard error is on (`TIOCGWINSZ`), else `$COLUMNS`, else 80.
+pub fn terminal_columns() -> usize {
+    // SAFETY: TIOCGWINSZ fills a winsize the call owns; fd 2 is only read.
+    let mut size: libc::winsize = unsafe { std::mem::zeroed() };
+    if unsafe { libc::ioctl(2, libc::TIOCGWINSZ, &mut size) } == 0 && size.ws_col > 0 {
+        return size.ws_col as usize;
+    }
+    std::env::var("COLUMNS")
+        .ok()
+        .and_then(|c| c.trim().parse().ok())
+        .filter(|&c| c > 0)
+        .unwrap_or(80)
+}
+
+/// A progress line of exactly `columns - 1` characters (so that redrawing it with a carriage
+/// return never wraps): a bar `[####....]` as wide as the text leaves room for (10 to 40
+/// cells), then the text, shortened with `…` on a narrow terminal.
+pub fn bar_line(fraction: f64, text: &str, columns: usize) -> String {
+    let room = columns.saturating_sub(1).max(12);
+    let text_len = text.chars().count();
+    let cells = room
+        .saturating_sub(text_len + 3)
+        .clamp(10, 40)
+        .min(room - 2);
+    let filled = ((fraction.clamp(0.0, 1.0) * cells as f64).floor() as usize).min(cells);
+    let mut line = format!("[{}{}]", "#".repeat(filled), ".".repeat(cells - filled));
+    let left = room - line.chars().count();
+    if left > 1 {
+        line.push(' ');
+        if text_len < left {
+            line.push_str(text);
+        } else {
+            line.extend(text.chars().take(left - 2));
+            line.push('…');
+        }
+    }
+    let pad = room.saturating_sub(line.chars().count());
+    line.extend(std::iter::repeat_n(' ', pad));
+    line
+}
+
 /// A time span for people: `42 s`, `12 min 05 s`, `3 h 07 min`.
-fn duration_label(s: f64) -> String {
+pub fn duration_label(s: f64) -> String {
     if !s.is_finite() {
         return "unknown time".into();
     }
@@ -372,6 +498,31 @@ mod tests {
             runs_written(4608, 1536, &counts(500, 0)),
             "1536 of 4608 runs in this shard, 500 written now (all ok; the rest were written before)"
         );
+    }
+
+    #[test]
+    fn the_progress_line_fits_the_terminal() {
+        use super::bar_line;
+        let text =
+            "33.3 % of the run-steps, 1536/4608 runs written, 2.05e7 run-steps/s, 1 min 15 s left";
+        for columns in [12, 20, 40, 60, 80, 100, 200] {
+            let line = bar_line(0.333, text, columns);
+            assert_eq!(
+                line.chars().count(),
+                columns.max(13) - 1,
+                "{columns}: {line}"
+            );
+            assert!(line.starts_with('['), "{line}");
+        }
+        let wide = bar_line(0.5, text, 200);
+        assert!(
+            wide.contains(text) && wide.contains("[####################....................]"),
+            "{wide}"
+        );
+        let narrow = bar_line(0.5, text, 60);
+        assert!(narrow.ends_with('…'), "{narrow}");
+        assert!(bar_line(1.0, "done", 80).starts_with(&format!("[{}]", "#".repeat(40))));
+        assert!(bar_line(0.0, "none", 80).starts_with(&format!("[{}]", ".".repeat(40))));
     }
 
     #[test]

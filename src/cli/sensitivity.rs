@@ -108,11 +108,29 @@ pub fn sensitivity(a: &Args) -> Result<()> {
         .plot
         .map(|p| outputs.file(p, "argument `--plot`"))
         .transpose()?;
+    // The metrics are checked against the columns the runs will have, before they run.
+    let provenance = hydrogas::output::arrow::Provenance {
+        backend: String::new(),
+        adapter: String::new(),
+        precision: String::new(),
+    };
+    let schema = hydrogas::output::arrow::schema(&plan, &provenance)?;
+    let columns: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+    for m in a.metrics {
+        if !columns.contains(&m.as_str()) {
+            let hint = hydrogas::text::did_you_mean(m, columns.iter().copied())
+                .map_or(String::new(), |h| format!("; {h}"));
+            return Err(cli(format!(
+                "argument `--metric`: `{}` is not a column of this model's results{hint}",
+                terminal_safe(m)
+            )));
+        }
+    }
     let summary = run_plan(&plan, a.run)?;
     let keep = |c: &str| {
         ["run_id", "design_id", "status"].contains(&c) || a.metrics.iter().any(|m| m == c)
     };
-    let (table, _) = super::read_results(std::slice::from_ref(&summary.output), keep)?;
+    let (table, _) = super::read_results(std::slice::from_ref(&summary.output), &[], keep)?;
     if table.num_rows() as u64 != plan.runs() {
         eprintln!(
             "{} of the design's {} runs are in {}; the indices need them all: run the other shards, then `hydrogas sensitivity` again with `--resume`",
@@ -121,13 +139,6 @@ pub fn sensitivity(a: &Args) -> Result<()> {
             summary.output.display()
         );
         return Ok(());
-    }
-    for m in a.metrics {
-        if table.column_by_name(m).is_none() {
-            return Err(cli(format!(
-                "argument `--metric`: `{m}` is not a column of this model's results"
-            )));
-        }
     }
     let by_design = summarize(&table, &["design_id".to_string()])?;
     let sampler = Sampler::new(&spec, plan.study.info.seed);
@@ -353,7 +364,7 @@ fn print_indices(rows: &[IndexRow], spec: &SampleSpec, a: &Args) {
     for m in a.metrics {
         let order = ranked(rows, m, key);
         let Some(first) = order.first() else { continue };
-        println!(
+        say!(
             "{} ({} over terrain cases and speeds), {} {} used{}; intervals {:.0} % bootstrap of {}:",
             terminal_safe(m),
             a.robust.stat(),

@@ -1,30 +1,50 @@
 //! `hydrogas summarize`: robustness statistics of every metric over terrain realisations.
 
-use hydrogas::analysis::summary::{cell, summarize as summary_table, STATISTICS};
+use hydrogas::analysis::summary::{cell, is_factor, summarize as summary_table, STATISTICS};
 use hydrogas::error::{Error, Result};
 use hydrogas::output::file::ResultFile;
 use hydrogas::output::target::Outputs;
 use hydrogas::text::terminal_safe;
 use std::path::{Path, PathBuf};
 
-pub fn summarize(
-    datasets: &[PathBuf],
-    by: &[String],
-    output: Option<&Path>,
-    metrics: &[String],
-    rows: usize,
-) -> Result<()> {
-    let target = output
-        .map(|o| Outputs::new(datasets).file(o, "argument `-o`"))
+/// What `summarize` is asked.
+pub struct Args<'a> {
+    pub datasets: &'a [PathBuf],
+    pub by: &'a [String],
+    pub output: Option<&'a Path>,
+    pub metrics: &'a [String],
+    pub rows: usize,
+    pub json: bool,
+}
+
+/// `hydrogas summarize`: the summary table to `-o` when given, and its first `rows` groups
+/// printed with their keys, the design factors constant in each group, the runs and each
+/// chosen metric's statistics (as text, or as JSON with `--json`).
+pub fn summarize(a: &Args) -> Result<()> {
+    let target = a
+        .output
+        .map(|o| Outputs::new(a.datasets).file(o, "argument `-o`"))
         .transpose()?;
     // Files or dataset directories, every column (the statistics cover all metrics).
-    let (table, _) = super::read_results(datasets, |_| true)?;
-    let summary = summary_table(&table, by)?;
-    for m in metrics {
-        if summary.column_by_name(&format!("{m}_mean")).is_none() {
+    let asked: Vec<(&str, String)> = a.by.iter().map(|b| ("--by", b.clone())).collect();
+    let (table, _) = super::read_results(a.datasets, &asked, |_| true)?;
+    let summary = summary_table(&table, a.by)?;
+    let schema = summary.schema();
+    let metrics: Vec<&str> = schema
+        .fields()
+        .iter()
+        .filter_map(|f| f.name().strip_suffix("_mean"))
+        .collect();
+    for m in a.metrics {
+        if !metrics.contains(&m.as_str()) {
+            let hint = hydrogas::text::did_you_mean(m, metrics.iter().copied())
+                .map_or(String::new(), |h| format!("; {h}"));
             return Err(Error::Input {
                 file: "command line".into(),
-                message: format!("argument `--metrics`: `{m}` is not a metric of the dataset"),
+                message: format!(
+                    "argument `--metrics`: `{}` is not a metric of the dataset{hint}",
+                    terminal_safe(m)
+                ),
             });
         }
     }
@@ -33,25 +53,82 @@ pub fn summarize(
         f.write(&summary)?;
         f.finish()?;
     }
-    // The table: keys, runs, then each chosen metric's statistics.
-    let mut header: Vec<String> = by.to_vec();
+    // The design factors each group holds one value of (a design's parameters).
+    let factors: Vec<String> = summary
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .filter(|n| is_factor(n) && !a.by.contains(n))
+        .collect();
+    let col = |n: &str| summary.column_by_name(n).expect("columns of the summary");
+    let shown = summary.num_rows().min(a.rows);
+    if a.json {
+        use serde_json::{json, Map, Value};
+        let cells = |names: &[String], i: usize| -> Map<String, Value> {
+            names
+                .iter()
+                .map(|n| (n.clone(), super::json_cell(&summary, n, i)))
+                .collect()
+        };
+        let groups: Vec<Value> = (0..shown)
+            .map(|i| {
+                let statistics: Map<String, Value> = a
+                    .metrics
+                    .iter()
+                    .map(|m| {
+                        let stats: Map<String, Value> = STATISTICS
+                            .iter()
+                            .map(|s| {
+                                let name = format!("{m}_{s}");
+                                (s.to_string(), super::json_cell(&summary, &name, i))
+                            })
+                            .collect();
+                        (m.clone(), Value::Object(stats))
+                    })
+                    .collect();
+                json!({
+                    "key": cells(a.by, i),
+                    "factors": cells(&factors, i),
+                    "runs": super::json_cell(&summary, "runs", i),
+                    "runs_ok": super::json_cell(&summary, "runs_ok", i),
+                    "statistics": statistics,
+                })
+            })
+            .collect();
+        return super::print_json(&json!({
+            "by": a.by,
+            "rows": table.num_rows(),
+            "groups_total": summary.num_rows(),
+            "more_groups": summary.num_rows() - shown,
+            "metrics": a.metrics,
+            "groups": groups,
+            "output": target.as_ref().map(|t| t.path().display().to_string()),
+        }));
+    }
+    if super::quiet::on() {
+        return Ok(());
+    }
+    // The table: keys, factors, runs, then each chosen metric's statistics.
+    let mut header: Vec<String> = a.by.to_vec();
+    header.extend(factors.iter().cloned());
     header.push("ok/runs".into());
-    for m in metrics {
+    for m in a.metrics {
         header.extend(STATISTICS.iter().map(|s| format!("{m}_{s}")));
     }
     let mut lines = vec![header];
-    for i in 0..summary.num_rows().min(rows) {
-        let col = |n: &str| summary.column_by_name(n).expect("columns of the summary");
-        let mut line: Vec<String> = by
-            .iter()
-            .map(|b| terminal_safe(&cell(col(b), i)).into_owned())
-            .collect();
+    for i in 0..shown {
+        let mut line: Vec<String> =
+            a.by.iter()
+                .chain(&factors)
+                .map(|b| terminal_safe(&cell(col(b), i)).into_owned())
+                .collect();
         line.push(format!(
             "{}/{}",
             cell(col("runs_ok"), i),
             cell(col("runs"), i)
         ));
-        for m in metrics {
+        for m in a.metrics {
             for s in STATISTICS {
                 let c = col(&format!("{m}_{s}"));
                 line.push(if c.is_null(i) {
@@ -68,19 +145,22 @@ pub fn summarize(
         lines.push(line);
     }
     super::print_table(&lines, "");
-    if summary.num_rows() > rows {
+    if summary.num_rows() > a.rows {
         println!(
             "... {} more groups{}",
-            summary.num_rows() - rows,
-            output.map_or(String::new(), |o| format!(", all in {}", o.display()))
+            summary.num_rows() - a.rows,
+            a.output
+                .map_or(String::new(), |o| format!(", all in {}", o.display()))
         );
     }
-    eprintln!(
-        "{} rows in {} groups by {}; statistics over the runs whose status is ok",
-        table.num_rows(),
-        summary.num_rows(),
-        by.join(", ")
-    );
+    if !super::quiet::on() {
+        eprintln!(
+            "{} rows in {} groups by {}; statistics over the runs whose status is ok",
+            table.num_rows(),
+            summary.num_rows(),
+            a.by.join(", ")
+        );
+    }
     Ok(())
 }
 

@@ -88,7 +88,7 @@ pub fn terrain(
         .zip(&case.axis_index)
         .map(|(a, &i)| format!("{} = {}", a.name, a.values[i]))
         .collect();
-    println!(
+    say!(
         "terrain case {terrain_id} of {n}{}",
         if factors.is_empty() {
             String::new()
@@ -98,7 +98,7 @@ pub fn terrain(
     );
     let (lead_in, lead_out) = case.terrain.leads_m();
     let length = case.terrain.length_m();
-    println!(
+    say!(
         "course     {length} m at {spacing_m} m spacing ({} samples): lead-in {lead_in} m, feature {} m, lead-out {lead_out} m",
         profile.z_m.len(),
         length - lead_in - lead_out
@@ -117,7 +117,7 @@ pub fn terrain(
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
                 (lo.min(v), hi.max(v))
             });
-        println!(
+        say!(
             "{label:<10} over the feature: rms {rms:.4} m, NRMM detrended rms (60 ft high-pass) {:.4} m, z {lo:.4} to {hi:.4} m{}",
             detrended_rms_m(feature, spacing_m),
             if label == "bridged" {
@@ -127,11 +127,11 @@ pub fn terrain(
             }
         );
     }
-    println!("wrote      {}", target.path().display());
+    say!("wrote      {}", target.path().display());
     if let Some(svg) = plot {
         let text = terrain_svg(&plan, terrain_id, &x_m, &profile.z_m, &bridged.z_m, (a, b))?;
         write_svg(&svg, &text)?;
-        println!("plot       {}", svg.path().display());
+        say!("plot       {}", svg.path().display());
     }
     Ok(())
 }

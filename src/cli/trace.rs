@@ -27,7 +27,7 @@ pub fn trace(
     let mut f = ResultFile::create(&target, &batch.schema())?;
     f.write(batch)?;
     f.finish()?;
-    println!(
+    say!(
         "run {run_id}: design {}, terrain case {}, {speed_kmh} km/h; {} of {} steps ({} s) -> {}",
         ix.design_id,
         ix.terrain_id,
@@ -93,7 +93,7 @@ pub fn trace(
             panels,
         ));
         write_svg(&svg, &text)?;
-        println!("plot       {}", svg.path().display());
+        say!("plot       {}", svg.path().display());
     }
     Ok(())
 }

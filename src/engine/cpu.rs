@@ -143,7 +143,14 @@ pub fn run_range_scalar_until<R: Scalar>(
 ) -> Option<Vec<RunResult>> {
     let done: Vec<Option<RunResult>> = runs
         .into_par_iter()
-        .map(|id| run_one(plan, prepared, id, stop))
+        .map(|id| {
+            let r = run_one(plan, prepared, id, stop);
+            // The run's steps, for progress; the run is finished whatever the answer.
+            if let Some(r) = &r {
+                stop(r.steps as u64);
+            }
+            r
+        })
         .collect();
     done.into_iter().collect()
 }

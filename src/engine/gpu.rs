@@ -88,7 +88,7 @@ crate::shared_struct! {
 }
 
 /// What `hydrogas info` and the metadata say about an adapter.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize)]
 pub struct AdapterSummary {
     pub name: String,
     pub device_type: String,
@@ -706,7 +706,7 @@ impl GpuEngine {
         prepared: &Prepared<f32>,
         runs: Range<u64>,
     ) -> Result<Vec<RunResult>, GpuError> {
-        self.run_range_until(plan, prepared, runs, &|| false)
+        self.run_range_until(plan, prepared, runs, &|_| false)
     }
 
     /// [`run_range`](Self::run_range), abandoned with [`GpuError::Stopped`] as soon as `stop`
@@ -716,7 +716,7 @@ impl GpuEngine {
         plan: &Plan,
         prepared: &Prepared<f32>,
         runs: Range<u64>,
-        stop: &dyn Fn() -> bool,
+        stop: &dyn Fn(u64) -> bool,
     ) -> Result<Vec<RunResult>, GpuError> {
         with_model(
             plan.model(),
@@ -857,7 +857,7 @@ impl GpuEngine {
         plan: &Plan,
         prepared: &Prepared<f32>,
         runs: Range<u64>,
-        stop: &dyn Fn() -> bool,
+        stop: &dyn Fn(u64) -> bool,
     ) -> Result<Vec<RunResult>, GpuError> {
         let bank = TerrainBank::new(prepared);
         let bank_bytes = std::mem::size_of_val(bank.z_m.as_slice()) as u64;
@@ -894,7 +894,7 @@ impl GpuEngine {
         prepared: &Prepared<f32>,
         bank: &TerrainBank,
         runs: Range<u64>,
-        stop: &dyn Fn() -> bool,
+        stop: &dyn Fn(u64) -> bool,
     ) -> Result<Vec<RunResult>, GpuError> {
         let n = (runs.end - runs.start) as usize;
         let first_design = plan.run_index(runs.start).design_id;
@@ -1046,8 +1046,16 @@ impl GpuEngine {
             .expect("start-up slot")
             .first_dispatch_s
             .is_none();
-        for _ in 0..max_steps.div_ceil(chunk_steps) {
-            if stop() {
+        // Run-steps of the batch's runs done by the dispatches so far, reported to `stop`.
+        let done_by = |step: u64| -> u64 { specs.iter().map(|r| (r.steps as u64).min(step)).sum() };
+        for k in 0..max_steps.div_ceil(chunk_steps) {
+            let step = k as u64 * chunk_steps as u64;
+            let done = if k == 0 {
+                0
+            } else {
+                done_by(step) - done_by(step - chunk_steps as u64)
+            };
+            if stop(done) {
                 return Err(GpuError::Stopped);
             }
             let dispatch_started = Instant::now();
@@ -1147,7 +1155,7 @@ struct GpuRange<'a> {
     plan: &'a Plan,
     prepared: &'a Prepared<f32>,
     runs: Range<u64>,
-    stop: &'a dyn Fn() -> bool,
+    stop: &'a dyn Fn(u64) -> bool,
 }
 
 impl ModelTask for GpuRange<'_> {

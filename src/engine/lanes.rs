@@ -216,10 +216,10 @@ impl LaneWidth {
         jobs: &[&Job<M>],
         stop: Stop,
     ) -> Option<Vec<(usize, RunResult)>> {
-        if stop() {
+        if stop(0) {
             return None;
         }
-        match self {
+        let results = match self {
             // SAFETY: `available` offers a width only where the processor has its features
             // (AVX-512F implies AVX2).
             #[cfg(target_arch = "x86_64")]
@@ -229,7 +229,12 @@ impl LaneWidth {
             #[cfg(target_arch = "x86_64")]
             LaneWidth::Avx512 | LaneWidth::Avx2 => unsafe { run_group_avx2(plan, jobs, stop) },
             _ => run_group::<M, LANES>(plan, jobs, stop),
+        };
+        // The group's run-steps, for progress; the group is finished whatever the answer.
+        if results.is_some() {
+            stop(jobs.iter().map(|j| j.steps as u64).sum());
         }
+        results
     }
 }
 

@@ -170,12 +170,14 @@ pub fn run_result(
     }
 }
 
-/// A request to stop a batch, asked between runs, lane groups and every [`STOP_CHECK_STEPS`]
-/// steps of a run (what a stop signal sets; [`never`] for work that runs whole).
-pub type Stop<'a> = &'a (dyn Fn() -> bool + Sync);
+/// A request to stop a batch, asked between runs, lane groups and GPU dispatches and every
+/// [`STOP_CHECK_STEPS`] steps of a run (what a stop signal sets; [`never`] for work that runs
+/// whole). Its argument is the run-steps finished since that caller last asked (0 within a
+/// run), so that a batch's progress can be shown while it runs.
+pub type Stop<'a> = &'a (dyn Fn(u64) -> bool + Sync);
 
 /// The stop request that never comes.
-pub fn never() -> bool {
+pub fn never(_run_steps_done: u64) -> bool {
     false
 }
 
@@ -196,7 +198,7 @@ pub fn advance_until<R: Real>(
 ) -> bool {
     let mut first = 0;
     while first < steps {
-        if stop() {
+        if stop(0) {
             return false;
         }
         let end = first.saturating_add(STOP_CHECK_STEPS).min(steps);

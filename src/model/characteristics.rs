@@ -39,6 +39,10 @@ pub struct Linearised {
     pub bump_volume_fraction: f64,
     /// Largest stable step, 2.8/|λ|_max, s.
     pub max_stable_dt_s: f64,
+    /// The in-plane model's static travel of every station, front first, m (empty for the
+    /// quarter-car); the unit linearised above is the front station's.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub station_static_travel_m: Vec<f64>,
 }
 
 /// Largest |λ| of m s² + c s + k = 0, rad/s.
@@ -107,6 +111,7 @@ pub fn linearise(m: &Model) -> Result<Linearised, NoEquilibrium> {
         bump_volume_fraction: 1.0
             - hsu.piston_area_m2 * kin_b.piston_compression_m / hsu.gas_volume_m3,
         max_stable_dt_s: RK4_STABILITY_LIMIT / lambda_max,
+        station_static_travel_m: Vec::new(),
     })
 }
 

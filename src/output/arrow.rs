@@ -10,9 +10,9 @@ use crate::metrics::boundaries::BoundaryExposure;
 use crate::metrics::comfort::{comfort_label, COMFORT_METRICS};
 use crate::metrics::FLOAT_METRICS;
 use crate::model::{DetailColumn, DetailKind, DetailValue};
-use crate::study::plan::{DesignState, Plan};
+use crate::study::plan::{Axis, DesignState, Plan};
 use arrow::array::{
-    ArrayRef, FixedSizeListArray, Float64Array, StringArray, UInt32Array, UInt64Array,
+    ArrayRef, FixedSizeListArray, Float64Array, Int64Array, StringArray, UInt32Array, UInt64Array,
 };
 use arrow::buffer::NullBuffer;
 use arrow::datatypes::{DataType, Field, Schema};
@@ -29,28 +29,54 @@ pub struct Provenance {
     pub precision: String,
 }
 
-/// The column of an axis's values picked by `index`: Float64 for numbers, else Utf8 (names as
-/// they are; a list or table a variant sets, as its TOML text).
-pub fn axis_column(
-    values: &[Value],
-    index: impl Iterator<Item = usize>,
-    numeric: bool,
-) -> ArrayRef {
-    if numeric {
-        let num = |v: &Value| {
-            v.as_float()
-                .or(v.as_integer().map(|i| i as f64))
-                .unwrap_or(f64::NAN)
-        };
-        Arc::new(Float64Array::from_iter_values(
-            index.map(|i| num(&values[i])),
-        ))
+/// The type of an axis's column: Int64 for a parameter the model holds as an integer (a
+/// terrain realisation index, a number of waves) when every value is whole, Float64 for other
+/// numbers, else Utf8 (names, and a list or table a variant sets).
+pub fn axis_type(plan: &Plan, axis: &Axis) -> DataType {
+    if !axis.is_numeric() {
+        return DataType::Utf8;
+    }
+    let whole = axis.values.iter().all(|v| {
+        v.as_integer().is_some()
+            || v.as_float()
+                .is_some_and(|f| f.fract() == 0.0 && f.abs() < 9e15)
+    });
+    let integer = whole
+        && Value::try_from(&plan.study.base).is_ok_and(|tree| {
+            axis.name
+                .split('.')
+                .try_fold(&tree, |v, seg| v.as_table()?.get(seg))
+                .is_some_and(Value::is_integer)
+        });
+    if integer {
+        DataType::Int64
     } else {
-        Arc::new(StringArray::from_iter_values(index.map(|i| {
+        DataType::Float64
+    }
+}
+
+/// The column of an axis's values picked by `index`, of type `t` ([`axis_type`]): names as
+/// they are, a list or table a variant sets as its TOML text.
+pub fn axis_column(values: &[Value], index: impl Iterator<Item = usize>, t: &DataType) -> ArrayRef {
+    let num = |v: &Value| {
+        v.as_float()
+            .or(v.as_integer().map(|i| i as f64))
+            .unwrap_or(f64::NAN)
+    };
+    match t {
+        DataType::Int64 => Arc::new(Int64Array::from_iter_values(index.map(|i| {
+            values[i]
+                .as_integer()
+                .unwrap_or_else(|| num(&values[i]) as i64)
+        }))),
+        DataType::Float64 => Arc::new(Float64Array::from_iter_values(
+            index.map(|i| num(&values[i])),
+        )),
+        _ => Arc::new(StringArray::from_iter_values(index.map(|i| {
             values[i]
                 .as_str()
                 .map_or_else(|| values[i].to_string(), str::to_string)
-        })))
+        }))),
     }
 }
 
@@ -62,11 +88,7 @@ pub fn schema(plan: &Plan, provenance: &Provenance) -> Result<Arc<Schema>> {
         Field::new("terrain_id", DataType::UInt64, false),
     ];
     for axis in plan.design_axes.iter().chain(&plan.terrain_axes) {
-        let t = if axis.is_numeric() {
-            DataType::Float64
-        } else {
-            DataType::Utf8
-        };
+        let t = axis_type(plan, axis);
         fields.push(
             Field::new(axis.name.clone(), t, false).with_metadata(HashMap::from([(
                 AXIS_KEY.to_string(),
@@ -77,6 +99,16 @@ pub fn schema(plan: &Plan, provenance: &Provenance) -> Result<Arc<Schema>> {
     fields.push(Field::new("speed_kmh", DataType::Float64, false));
     fields.push(Field::new("status", DataType::Utf8, false));
     fields.push(Field::new("static_travel_m", DataType::Float64, true));
+    if let Some(n) = stations(plan) {
+        fields.push(Field::new(
+            STATION_STATIC_TRAVEL,
+            DataType::FixedSizeList(
+                Arc::new(Field::new("item", DataType::Float64, false)),
+                n as i32,
+            ),
+            true,
+        ));
+    }
     fields.push(Field::new("steps", DataType::UInt32, false));
     for name in FLOAT_METRICS {
         fields.push(Field::new(name, DataType::Float64, true));
@@ -143,6 +175,54 @@ pub fn schema(plan: &Plan, provenance: &Provenance) -> Result<Arc<Schema>> {
     Ok(Arc::new(Schema::new(fields).with_metadata(metadata)))
 }
 
+/// The in-plane rows' column of every station's static travel, front first (`static_travel_m`
+/// is the front station's, the unit the design is linearised by).
+pub const STATION_STATIC_TRAVEL: &str = "static_travel_m_per_station";
+
+/// Stations of an in-plane plan (None for the quarter-car).
+fn stations(plan: &Plan) -> Option<usize> {
+    (plan.model() == crate::study::spec::ModelKind::InPlane)
+        .then_some(plan.study.base.in_plane.station_positions_m.len())
+}
+
+/// [`STATION_STATIC_TRAVEL`] of the runs `ids`: null for a design without an equilibrium.
+fn station_static_travel(
+    plan: &Plan,
+    ids: &[crate::study::plan::RunIndex],
+    n: usize,
+) -> Result<ArrayRef> {
+    let mut flat = Vec::with_capacity(ids.len() * n);
+    let mut valid = Vec::with_capacity(ids.len());
+    for r in ids {
+        match &plan.designs[r.design_id as usize].state {
+            DesignState::Ready(_, lin) if lin.station_static_travel_m.len() == n => {
+                flat.extend_from_slice(&lin.station_static_travel_m);
+                valid.push(true);
+            }
+            DesignState::Ready(_, lin) => {
+                return Err(Error::Run(format!(
+                    "building `{STATION_STATIC_TRAVEL}`: design {} has {} stations, the study {n}",
+                    r.design_id,
+                    lin.station_static_travel_m.len()
+                )))
+            }
+            _ => {
+                flat.extend(std::iter::repeat_n(0.0, n));
+                valid.push(false);
+            }
+        }
+    }
+    let item = Arc::new(Field::new("item", DataType::Float64, false));
+    FixedSizeListArray::try_new(
+        item,
+        n as i32,
+        Arc::new(Float64Array::from(flat)),
+        Some(NullBuffer::from(valid)),
+    )
+    .map(|a| Arc::new(a) as ArrayRef)
+    .map_err(|e| Error::Run(format!("building `{STATION_STATIC_TRAVEL}`: {e}")))
+}
+
 /// The record batch of runs `first_run ..` given their results.
 pub fn record_batch(
     plan: &Plan,
@@ -162,21 +242,21 @@ pub fn record_batch(
             ids.iter().map(|r| r.terrain_id),
         )),
     ];
-    // Each axis's kind as the schema has it (reading it off the values would scan a sampled
+    // Each axis's type as the schema has it (reading it off the values would scan a sampled
     // axis's million values for every record batch).
-    let numeric = |field: usize| schema.field(field).data_type() == &DataType::Float64;
+    let typed = |field: usize| schema.field(field).data_type();
     let n_design = plan.design_axes.len();
     for (a, axis) in plan.design_axes.iter().enumerate() {
         let idx = ids
             .iter()
             .map(|r| plan.designs[r.design_id as usize].axis_index[a]);
-        cols.push(axis_column(&axis.values, idx, numeric(3 + a)));
+        cols.push(axis_column(&axis.values, idx, typed(3 + a)));
     }
     for (a, axis) in plan.terrain_axes.iter().enumerate() {
         let idx = ids
             .iter()
             .map(|r| plan.terrains[r.terrain_id as usize].axis_index[a]);
-        cols.push(axis_column(&axis.values, idx, numeric(3 + n_design + a)));
+        cols.push(axis_column(&axis.values, idx, typed(3 + n_design + a)));
     }
     cols.push(Arc::new(Float64Array::from_iter_values(
         ids.iter().map(|r| plan.speeds_kmh[r.speed_index]),
@@ -190,6 +270,9 @@ pub fn record_batch(
             _ => None,
         }
     }))));
+    if let Some(n) = stations(plan) {
+        cols.push(station_static_travel(plan, &ids, n)?);
+    }
     cols.push(Arc::new(UInt32Array::from_iter_values(
         results.iter().map(|r| r.steps),
     )));

@@ -19,6 +19,9 @@ use std::sync::Arc;
 pub struct Results {
     pub table: RecordBatch,
     pub warnings: Vec<String>,
+    /// Every column of the files, also those `keep` left out (for messages about a column the
+    /// results lack).
+    pub columns: Vec<String>,
 }
 
 /// A file to read and where it came from: as given, or as a part of a dataset directory (with
@@ -147,8 +150,15 @@ pub fn read_results(paths: &[PathBuf], keep: impl Fn(&str) -> bool) -> Result<Re
     let mut batches = Vec::new();
     // (run id, index of its source) of every row, to find a run read twice.
     let mut ids: Vec<(u64, usize)> = Vec::new();
+    let columns = std::cell::RefCell::new(Vec::new());
     for (k, s) in sources.iter().enumerate() {
-        let (schema, b) = read_file(&s.path, |n| n == "run_id" || keep(n))?;
+        // `read_file` asks about every column of the file: the first file's names them all.
+        let (schema, b) = read_file(&s.path, |n| {
+            if k == 0 {
+                columns.borrow_mut().push(n.to_string());
+            }
+            n == "run_id" || keep(n)
+        })?;
         let identity = identity_of(&s.path, &schema)?;
         if let Some(m) = &s.manifest_identity {
             let d = m.differences(&identity, "in the manifests", "in this part");
@@ -238,5 +248,9 @@ pub fn read_results(paths: &[PathBuf], keep: impl Fn(&str) -> bool) -> Result<Re
         t.remove_column(i);
         t
     };
-    Ok(Results { table, warnings })
+    Ok(Results {
+        table,
+        warnings,
+        columns: columns.into_inner(),
+    })
 }

@@ -432,8 +432,7 @@ fn draw_panel(
     }
     // The legend, beside the plot area.
     if !entries.is_empty() {
-        let row = LEGEND_PX * 1.6;
-        let fits = (((bottom - top) - 12.0) / row).floor().max(1.0) as usize;
+        let fits = (((bottom - top) - 12.0) / LEGEND_ROW_PX).floor().max(1.0) as usize;
         let (shown_entries, more) = if entries.len() > fits {
             (&entries[..fits - 1], entries.len() - (fits - 1))
         } else {
@@ -441,46 +440,17 @@ fn draw_panel(
         };
         let rows = shown_entries.len() + usize::from(more > 0);
         let lx = x0 + w - 12.0 - legend_w;
-        let box_h = rows as f64 * row + 12.0;
-        let border = Stroke {
-            colour: Colour(160, 160, 160),
-            width: 1.0,
-            dash: None,
-        };
-        s.rect(
-            lx,
-            top,
-            legend_w,
-            box_h,
-            Some(Colour(255, 255, 255)),
-            Some(&border),
-            "legend",
-        );
+        legend_box(s, (lx, top), legend_w, rows);
         for (k, (t, l)) in shown_entries.iter().enumerate() {
-            let cy = top + 6.0 + row * (k as f64 + 0.5);
+            let cy = legend_row_y(top, k);
             legend_mark(s, l, (lx + 8.0, cy));
-            s.text(
-                lx + 38.0,
-                cy + LEGEND_PX * 0.35,
-                LEGEND_PX,
-                Anchor::Start,
-                t,
-                "legend-text",
-                BLACK,
-                false,
-            );
+            legend_text(s, (lx, cy), t);
         }
         if more > 0 {
-            let cy = top + 6.0 + row * (rows as f64 - 0.5);
-            s.text(
-                lx + 38.0,
-                cy + LEGEND_PX * 0.35,
-                LEGEND_PX,
-                Anchor::Start,
+            legend_text(
+                s,
+                (lx, legend_row_y(top, rows - 1)),
                 &format!("… {more} more"),
-                "legend-text",
-                BLACK,
-                false,
             );
         }
     }
@@ -581,6 +551,46 @@ fn draw_marks(s: &mut Svg, l: &Layer, pts: &[(f64, f64)], clip: Option<&str>) {
             }
         }
     }
+}
+
+/// Height of a legend's row, px.
+const LEGEND_ROW_PX: f64 = LEGEND_PX * 1.6;
+
+/// A legend's white box with a grey border, its top left corner at `at`, `rows` rows tall.
+fn legend_box(s: &mut Svg, at: (f64, f64), width: f64, rows: usize) {
+    let border = Stroke {
+        colour: Colour(160, 160, 160),
+        width: 1.0,
+        dash: None,
+    };
+    s.rect(
+        at.0,
+        at.1,
+        width,
+        rows as f64 * LEGEND_ROW_PX + 12.0,
+        Some(Colour(255, 255, 255)),
+        Some(&border),
+        "legend",
+    );
+}
+
+/// The centre height of row `k` of a legend whose box starts at `top`.
+fn legend_row_y(top: f64, k: usize) -> f64 {
+    top + 6.0 + LEGEND_ROW_PX * (k as f64 + 0.5)
+}
+
+/// A legend entry's text beside its mark, in the row centred on `cy` of the box at `lx`.
+fn legend_text(s: &mut Svg, (lx, cy): (f64, f64), text: &str) {
+    s.text(
+        lx + 38.0,
+        cy + LEGEND_PX * 0.35,
+        LEGEND_PX,
+        Anchor::Start,
+        text,
+        "legend-text",
+        BLACK,
+        false,
+    );
 }
 
 /// A layer's mark in the legend, 24 px wide from `x`, centred on `cy`.
@@ -776,24 +786,10 @@ fn draw_bar_panel(s: &mut Svg, p: &BarPanel, y0: f64, width: f64) {
         );
     }
     if legend_w > 0.0 {
-        let row = LEGEND_PX * 1.6;
         let lx = width - 16.0 - legend_w;
-        let border = Stroke {
-            colour: Colour(160, 160, 160),
-            width: 1.0,
-            dash: None,
-        };
-        s.rect(
-            lx,
-            top,
-            legend_w,
-            names.len() as f64 * row + 12.0,
-            Some(Colour(255, 255, 255)),
-            Some(&border),
-            "legend",
-        );
+        legend_box(s, (lx, top), legend_w, names.len());
         for (k, name) in names.iter().enumerate() {
-            let cy = top + 6.0 + row * (k as f64 + 0.5);
+            let cy = legend_row_y(top, k);
             s.rect(
                 lx + 8.0,
                 cy - 5.0,
@@ -803,16 +799,7 @@ fn draw_bar_panel(s: &mut Svg, p: &BarPanel, y0: f64, width: f64) {
                 None,
                 "legend-mark",
             );
-            s.text(
-                lx + 38.0,
-                cy + LEGEND_PX * 0.35,
-                LEGEND_PX,
-                Anchor::Start,
-                name,
-                "legend-text",
-                BLACK,
-                false,
-            );
+            legend_text(s, (lx, cy), name);
         }
     }
 }

@@ -13,8 +13,8 @@ use crate::labels::label;
 use crate::plot::axis::format_value;
 use crate::plot::figures::{front, sweep};
 use crate::plot::svg::escape;
-use arrow::array::{Array, AsArray};
-use arrow::datatypes::{DataType, Float64Type, UInt32Type, UInt64Type};
+use arrow::array::Array;
+use arrow::datatypes::DataType;
 use arrow::record_batch::RecordBatch;
 use serde_json::{json, Value};
 use std::collections::{BTreeSet, HashMap};
@@ -66,16 +66,7 @@ fn distinct(table: &RecordBatch, name: &str) -> usize {
 
 /// A column's value at `row` as a number, when it is one.
 fn number(table: &RecordBatch, name: &str, row: usize) -> Option<f64> {
-    let c = table.column_by_name(name)?;
-    if c.is_null(row) {
-        return None;
-    }
-    match c.data_type() {
-        DataType::Float64 => Some(c.as_primitive::<Float64Type>().value(row)),
-        DataType::UInt64 => Some(c.as_primitive::<UInt64Type>().value(row) as f64),
-        DataType::UInt32 => Some(c.as_primitive::<UInt32Type>().value(row) as f64),
-        _ => None,
-    }
+    crate::analysis::summary::number_at(table.column_by_name(name)?.as_ref(), row)
 }
 
 /// A cell in display units (value × scale, four significant digits) or as its text.

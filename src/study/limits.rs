@@ -177,12 +177,14 @@ impl Memory {
 }
 
 /// Bytes per design as the plan and the engines hold it, before its axis indices (8 bytes
-/// each): the model, its linearisation, and model M's run parameters in f64 (the larger
-/// precision).
+/// each): the model, its linearisation with its stations' static travel (at most
+/// [`MAX_STATIONS`](super::spec::MAX_STATIONS)), and model M's run parameters in f64 (the
+/// larger precision).
 pub fn design_bytes<M: VehicleModel>() -> u64 {
     (std::mem::size_of::<super::plan::Design>()
         + std::mem::size_of::<super::spec::Model>()
         + std::mem::size_of::<crate::model::characteristics::Linearised>()
+        + 8 * super::spec::MAX_STATIONS
         + std::mem::size_of::<Option<M::Params<f64>>>()) as u64
 }
 

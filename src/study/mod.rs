@@ -89,16 +89,28 @@ pub fn validate_model(model: &Model) -> std::result::Result<(), spec::RangeError
 fn keyed_toml_error(e: serde_path_to_error::Error<toml::de::Error>) -> String {
     let mut key = e.path().to_string();
     let inner = e.into_inner();
-    let message = inner.to_string();
+    let mut message = inner.to_string();
     if let Some(field) = message
         .split("unknown field `")
         .nth(1)
         .and_then(|rest| rest.split('`').next())
+        .map(str::to_string)
     {
-        key = if key.ends_with(field) {
+        // serde lists the table's fields: "expected one of `a`, `b`" (or "expected `a`").
+        let fields: Vec<&str> = message
+            .split_once("expected ")
+            .map_or("", |(_, list)| list)
+            .split('`')
+            .skip(1)
+            .step_by(2)
+            .collect();
+        if let Some(hint) = crate::text::did_you_mean(&field, fields) {
+            message = format!("{}; {hint}", message.trim_end());
+        }
+        key = if key.ends_with(&field) {
             key
         } else if key == "." || key.is_empty() {
-            field.to_string()
+            field.clone()
         } else {
             format!("{key}.{field}")
         };

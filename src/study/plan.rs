@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::metrics::boundaries::BoundaryTable;
 use crate::model::characteristics::Linearised;
 use crate::model::{with_model, DetailColumn, ModelTask, NoEquilibrium, VehicleModel};
-use crate::text::number;
+use crate::text::{did_you_mean, number};
 use toml::Value;
 
 /// One varied quantity and its values, named by its dotted path (the output column's name).
@@ -203,11 +203,26 @@ fn flatten(path: &str, v: &Value, out: &mut Vec<(String, Value)>) {
     }
 }
 
-/// Applies overrides to the base and deserialises the result strictly.
+/// `message` about `path`, which names no parameter of `base`, with the parameters (or the
+/// speeds of a sweep, `speed_kmh`) it may have meant.
+fn with_hint(base: &toml::Table, path: &str, message: String) -> String {
+    let mut leaves = Vec::new();
+    for (k, v) in base {
+        flatten(k, v, &mut leaves);
+    }
+    let paths = leaves.iter().map(|(p, _)| p.as_str()).chain(["speed_kmh"]);
+    match did_you_mean(path, paths) {
+        Some(hint) => format!("{message}; {hint}"),
+        None => message,
+    }
+}
+
+/// Applies overrides to the base and deserialises the result strictly; a path that is not a
+/// parameter is an error that suggests the parameters near it.
 fn resolve(base: &toml::Table, overrides: &[(&str, &Value)]) -> std::result::Result<Model, String> {
     let mut tree = base.clone();
     for (path, value) in overrides {
-        set_path(&mut tree, path, value)?;
+        set_path(&mut tree, path, value).map_err(|m| with_hint(base, path, m))?;
     }
     Value::Table(tree)
         .try_into::<Model>()
@@ -225,12 +240,12 @@ fn axis_values(
     let values = match v {
         Value::Array(a) => a.clone(),
         Value::Table(t) => {
-            for k in t.keys() {
-                if !["from", "to", "steps"].contains(&k.as_str()) {
-                    return Err(format!(
-                        "key `sweep.\"{key}\".{k}`: expected only `from`, `to` and `steps`"
-                    ));
-                }
+            const RANGE: [&str; 3] = ["from", "to", "steps"];
+            if let Some(k) = t.keys().find(|k| !RANGE.contains(&k.as_str())) {
+                return Err(format!(
+                    "key `sweep.\"{key}\".{k}`: expected only `from`, `to` and `steps`{}",
+                    did_you_mean(k, RANGE).map_or(String::new(), |h| format!("; {h}"))
+                ));
             }
             let num = |k: &str| {
                 t.get(k)
@@ -903,7 +918,11 @@ impl Plan {
                 terrain_axes.len(),
                 &facts.detail,
                 study.exposure.bands_on(),
-            ),
+            ) + 8 * match study.info.model {
+                // The rows' `static_travel_m_per_station`.
+                ModelKind::InPlane => study.base.in_plane.station_positions_m.len() as u64,
+                ModelKind::QuarterCar => 0,
+            },
             design_bytes: facts.design_bytes,
             ..Size::default()
         };
@@ -1170,5 +1189,43 @@ impl Plan {
             ),
             _ => 0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_path_that_is_not_a_parameter_suggests_the_parameters_near_it() {
+        let Ok(Value::Table(base)) = Value::try_from(Model::default()) else {
+            unreachable!("a struct serialises to a table")
+        };
+        let err = |path: &str| resolve(&base, &[(path, &Value::Float(1.0))]).unwrap_err();
+        assert_eq!(
+            err("suspension.prechrage_pa"),
+            "`suspension.prechrage_pa` is not a parameter (no `prechrage_pa`); did you mean `suspension.precharge_pa`?"
+        );
+        assert_eq!(
+            err("control.precharge_pa"),
+            "`control.precharge_pa` is not a parameter (no `precharge_pa`); did you mean `suspension.precharge_pa`?"
+        );
+        assert_eq!(
+            err("csky_ns_per_m"),
+            "`csky_ns_per_m` is not a parameter (no `csky_ns_per_m`); did you mean `control.csky_ns_per_m`?"
+        );
+        assert_eq!(
+            err("speed_kph"),
+            "`speed_kph` is not a parameter (no `speed_kph`); did you mean `speed_kmh`?"
+        );
+        assert_eq!(
+            err("vehicle.mass"),
+            "`vehicle.mass` is not a parameter (no `mass`)"
+        );
+        let range: toml::Table = "from = 0\nto = 1\nstep = 2".parse().unwrap();
+        assert_eq!(
+            axis_values("a", &Value::Table(range), "max_designs", 9).unwrap_err(),
+            "key `sweep.\"a\".step`: expected only `from`, `to` and `steps`; did you mean `steps`?"
+        );
     }
 }

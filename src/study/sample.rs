@@ -5,6 +5,7 @@
 //! coordinates, seeded by the study seed alone, so shards and batches see the same points.
 
 use crate::terrain::SplitMix64;
+use crate::text::did_you_mean;
 use std::f64::consts::SQRT_2;
 use toml::Value;
 
@@ -556,12 +557,11 @@ pub fn parse(table: &toml::Table) -> Result<SampleSpec, String> {
         "second_order",
         "factors",
     ];
-    for k in table.keys() {
-        if !KEYS.contains(&k.as_str()) {
-            return Err(format!(
-                "key `sample.{k}`: expected only `method`, `count`, `levels`, `trajectories`, `second_order` and `factors`"
-            ));
-        }
+    if let Some(k) = table.keys().find(|k| !KEYS.contains(&k.as_str())) {
+        return Err(format!(
+            "key `sample.{k}`: expected only `method`, `count`, `levels`, `trajectories`, `second_order` and `factors`{}",
+            did_you_mean(k, KEYS).map_or(String::new(), |h| format!("; {h}"))
+        ));
     }
     let method = match table.get("method").and_then(|m| m.as_str()) {
         Some("grid") => Method::Grid,
@@ -734,14 +734,13 @@ fn parse_distribution(path: &str, v: &Value) -> Result<Distribution, String> {
         ))
         }
     };
-    for k in t.keys() {
-        if !allowed.contains(&k.as_str()) {
-            return Err(format!(
-                "{}: not a key of a `{name}` distribution (expected {})",
-                key(k),
-                allowed[1..].join(", ")
-            ));
-        }
+    if let Some(k) = t.keys().find(|k| !allowed.contains(&k.as_str())) {
+        return Err(format!(
+            "{}: not a key of a `{name}` distribution (expected {}){}",
+            key(k),
+            allowed[1..].join(", "),
+            did_you_mean(k, allowed.iter().copied()).map_or(String::new(), |h| format!("; {h}"))
+        ));
     }
     let num = |k: &str| -> Result<Option<f64>, String> {
         match t.get(k) {

@@ -822,9 +822,11 @@ impl<'de> Deserialize<'de> for Terrain {
         let terrain = read(&mut fields).map_err(serde::de::Error::custom)?;
         match fields.table.keys().next() {
             Some(k) => Err(serde::de::Error::custom(format!(
-                "key `terrain.{}`: unknown for a `{kind}` course; expected `kind` or one of {}",
+                "key `terrain.{}`: unknown for a `{kind}` course; expected `kind` or one of {}{}",
                 crate::text::excerpt(k.as_bytes()),
-                listed(fields.known)
+                listed(fields.known.iter().copied()),
+                crate::text::did_you_mean(k, fields.known.iter().copied())
+                    .map_or(String::new(), |h| format!("; {h}"))
             ))),
             None => Ok(terrain),
         }

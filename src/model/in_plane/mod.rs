@@ -1037,13 +1037,16 @@ impl VehicleModel for InPlane {
     fn bridge_m(m: &Model) -> Option<f64> {
         Some(m.in_plane.track_contact_length_m)
     }
-    /// The unit linearised carries a station's share of the hull, from the in-plane static
-    /// solve: m_s = F_u,1 / (2 g).
+    /// The unit linearised carries the front station's share of the hull, from the in-plane
+    /// static solve: m_s = F_u,1 / (2 g); every station's static travel comes with it.
     fn linearise(m: &Model) -> Result<Linearised, NoEquilibrium> {
         let st = in_plane_static(m)?;
         let mut unit = m.clone();
         unit.vehicle.sprung_mass_kg = st.station_force_n[0] / UNITS_PER_STATION / G_MPS2;
-        linearise(&unit)
+        Ok(Linearised {
+            station_static_travel_m: st.travel_m,
+            ..linearise(&unit)?
+        })
     }
     /// The pitch figures ([`PITCH_METRICS`]), each station metric as a list over the stations,
     /// then the stations' stop contacts ([`InPlaneMetrics::detail`]).
