@@ -259,7 +259,7 @@ pub fn run_study<O: Observer>(
             .sum(),
     };
     let todo_run_steps: u64 = match split {
-        None => (0..plan.runs()).map(|i| plan.run_steps(i) as u64).sum(),
+        None => plan.size.run_steps,
         Some(d) => shard_parts(plan.runs(), d.part_runs, d.shard, d.shards)
             .into_iter()
             .flat_map(|i| part_range(plan.runs(), d.part_runs, i))
@@ -489,8 +489,11 @@ struct TickerState {
     runs: u64,
     /// Planned run-steps of the finished runs.
     run_steps: u64,
-    /// Run-steps the engines reported of the batch in flight.
+    /// Run-steps the engines reported of the batch in flight, at most `batch` (a GPU batch
+    /// rerun on the CPU reports its steps twice).
     in_flight: u64,
+    /// Planned run-steps of the batch in flight.
+    batch: u64,
     reported: Instant,
 }
 
@@ -504,6 +507,7 @@ impl Ticker<'_> {
                 runs: 0,
                 run_steps: 0,
                 in_flight: 0,
+                batch: 0,
                 reported: now,
             }),
             start: now,
@@ -523,10 +527,17 @@ impl Ticker<'_> {
         self.report(&mut state, last);
     }
 
+    /// A batch of `run_steps` planned run-steps starts.
+    fn begin_batch(&self, run_steps: u64) {
+        let mut state = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        state.in_flight = 0;
+        state.batch = run_steps;
+    }
+
     /// The engine reports `run_steps` more done of the batch in flight.
     fn advance(&self, run_steps: u64) {
         let mut state = self.state.lock().unwrap_or_else(|e| e.into_inner());
-        state.in_flight += run_steps;
+        state.in_flight = (state.in_flight + run_steps).min(state.batch);
         self.report(&mut state, false);
     }
 
@@ -678,6 +689,8 @@ impl<R: CpuPrecision> Job<'_, R> {
         while first < runs.end {
             self.out.check_stop()?;
             let last = self.out.batch.end(plan, first, runs.end);
+            let planned: u64 = (first..last).map(|i| plan.run_steps(i) as u64).sum();
+            self.out.progress.begin_batch(planned);
             let results = run_batch(
                 plan,
                 self.out.engine,
@@ -695,10 +708,7 @@ impl<R: CpuPrecision> Job<'_, R> {
             // A stop signal wins over whatever the batch returned (a GPU batch abandoned for it).
             self.out.check_stop()?;
             let results = results?;
-            self.out.progress.tick(
-                results.len() as u64,
-                (first..last).map(|i| plan.run_steps(i) as u64).sum(),
-            );
+            self.out.progress.tick(results.len() as u64, planned);
             counts.runs += results.len() as u64;
             for r in &results {
                 counts.run_steps += r.steps as u64;

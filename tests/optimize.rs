@@ -75,8 +75,9 @@ fn the_front_reaches_the_design_of_experiments_with_a_tenth_of_its_evaluations()
     let s = study("optimize_skyhook.toml");
     // The dense design of experiments: the study as it stands, 4096 Sobol' designs.
     run_ok(&["run", &s, "-o", &doe, "--backend", "cpu", "-q"]);
-    // The optimiser, as the study's header and the README give it: 40 × (1 + 9) = 400 designs.
-    let out = run_ok(&optimize_args(
+    // The optimiser, as the study's header and the README give it: 40 × (1 + 9) = 400 designs
+    // (not `-q`: the comparison table is read).
+    let args: Vec<&str> = optimize_args(
         &s,
         &opt,
         &[
@@ -89,7 +90,11 @@ fn the_front_reaches_the_design_of_experiments_with_a_tenth_of_its_evaluations()
             "--compare",
             &doe,
         ],
-    ));
+    )
+    .into_iter()
+    .filter(|a| *a != "-q")
+    .collect();
+    let out = run_ok(&args);
     let printed = String::from_utf8_lossy(&out.stdout).into_owned();
     eprintln!("{printed}");
     let row = |name: &str| -> Vec<String> {

@@ -324,13 +324,13 @@ fn small_study(dir: &std::path::Path, method: &str) -> String {
     path.display().to_string()
 }
 
+/// `hydrogas sensitivity` (not `-q`: the tests read the printed indices).
 fn sensitivity(study: &str, out: &str, indices: &str, extra: &[&str]) -> std::process::Output {
     let mut args = vec![
         "sensitivity",
         study,
         "-o",
         out,
-        "-q",
         "--metric",
         "accel_rms_mps2",
         "--metric",

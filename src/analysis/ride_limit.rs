@@ -246,6 +246,10 @@ pub fn ride_limits_reporting<R: CpuPrecision>(
         false
     })
     .expect("never stops");
+    progress(SearchProgress::Runs {
+        run_steps: total,
+        total,
+    });
     let pairs_done = AtomicU64::new(0);
     let mut order: Vec<usize> = (0..plan.speeds_kmh.len()).collect();
     order.sort_by(|&a, &b| plan.speeds_kmh[a].total_cmp(&plan.speeds_kmh[b]));

@@ -69,8 +69,8 @@ struct Measured {
     run_steps_per_s: f64,
 }
 
-/// A ratio of two measurements of one run: the CPU f32 engine's time over a GPU's (`ratio`
-/// below 1: the GPU is faster), or an engine's time with the seat bands over without.
+/// A ratio of two measurements of one run: the CPU f32 engine's run-steps/s over a GPU's
+/// (below 1: the GPU is faster), or an engine's time with the seat bands over its time without.
 #[derive(serde::Serialize)]
 struct Ratio {
     model: String,

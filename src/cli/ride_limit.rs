@@ -85,11 +85,13 @@ pub fn ride_limit(
     let meter = super::run::Meter::new(10.0);
     let progress = |p: SearchProgress| match p {
         SearchProgress::Runs { run_steps, total } => meter.show(
+            0,
             run_steps as f64 / total.max(1) as f64,
             &format!("speed-axis runs: {run_steps} of {total} run-steps"),
-            false,
+            run_steps >= total,
         ),
         SearchProgress::Bisect { pairs, total } => meter.show(
+            1,
             pairs as f64 / total.max(1) as f64,
             &format!("bisection: {pairs} of {total} designs × terrain cases"),
             pairs == total,

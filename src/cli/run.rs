@@ -62,7 +62,8 @@ impl EngineArgs {
             } else {
                 self.progress_every
             },
-            quiet: self.quiet,
+            // The engines' own warnings (a GPU batch rerun on the CPU) show also under `-q`.
+            quiet: false,
         })
     }
 }
@@ -310,8 +311,8 @@ impl Observer for Printer {
 
 /// A progress line for work that reports from many threads (the ride-limit search): a bar
 /// redrawn on a terminal at most every [`TERMINAL_REDRAW_S`], else a plain line at most every
-/// `every_s` seconds; nothing under `-q`. A fraction below the last starts a new phase, whose
-/// time left is measured from its own start.
+/// `every_s` seconds; nothing under `-q`. Work in phases (the ride-limit search's runs, then
+/// its bisections) gives each its own bar, whose time left is measured from the phase's start.
 pub struct Meter {
     terminal: bool,
     every_s: f64,
@@ -323,6 +324,7 @@ struct MeterState {
     shown: Option<std::time::Instant>,
     /// Whether it is left unfinished on the terminal.
     open: bool,
+    phase: usize,
     phase_start: std::time::Instant,
     fraction: f64,
 }
@@ -336,24 +338,30 @@ impl Meter {
             state: std::sync::Mutex::new(MeterState {
                 shown: None,
                 open: false,
+                phase: 0,
                 phase_start: std::time::Instant::now(),
                 fraction: 0.0,
             }),
         }
     }
 
-    /// Shows `what` at `fraction` done with the time left at the rate so far; `force` shows it
-    /// whatever the time since the last.
-    pub fn show(&self, fraction: f64, what: &str, force: bool) {
+    /// Shows `what` at `fraction` done of `phase` with the time left at the rate so far (a
+    /// report from a thread that lags behind another's never moves the bar back); `force`
+    /// shows it whatever the time since the last.
+    pub fn show(&self, phase: usize, fraction: f64, what: &str, force: bool) {
         if super::quiet::on() {
             return;
         }
         let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
         let now = std::time::Instant::now();
-        if fraction < st.fraction {
-            st.phase_start = now;
+        if phase != st.phase {
+            (st.phase, st.phase_start, st.fraction) = (phase, now, 0.0);
         }
-        st.fraction = fraction;
+        if fraction < st.fraction && !force {
+            return;
+        }
+        st.fraction = st.fraction.max(fraction);
+        let fraction = st.fraction;
         let every = if self.terminal {
             TERMINAL_REDRAW_S
         } else {
@@ -398,10 +406,13 @@ impl Meter {
 
 /// The columns of the terminal standard error is on (`TIOCGWINSZ`), else `$COLUMNS`, else 80.
 pub fn terminal_columns() -> usize {
-    // SAFETY: TIOCGWINSZ fills a winsize the call owns; fd 2 is only read.
-    let mut size: libc::winsize = unsafe { std::mem::zeroed() };
-    if unsafe { libc::ioctl(2, libc::TIOCGWINSZ, &mut size) } == 0 && size.ws_col > 0 {
-        return size.ws_col as usize;
+    #[cfg(unix)]
+    {
+        // SAFETY: TIOCGWINSZ fills a winsize the call owns; fd 2 is only read.
+        let mut size: libc::winsize = unsafe { std::mem::zeroed() };
+        if unsafe { libc::ioctl(2, libc::TIOCGWINSZ, &mut size) } == 0 && size.ws_col > 0 {
+            return size.ws_col as usize;
+        }
     }
     std::env::var("COLUMNS")
         .ok()

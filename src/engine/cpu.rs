@@ -145,9 +145,10 @@ pub fn run_range_scalar_until<R: Scalar>(
         .into_par_iter()
         .map(|id| {
             let r = run_one(plan, prepared, id, stop);
-            // The run's steps, for progress; the run is finished whatever the answer.
-            if let Some(r) = &r {
-                stop(r.steps as u64);
+            // The run's planned steps (a diverged run stops early), for progress; the run is
+            // finished whatever the answer.
+            if r.is_some() {
+                stop(plan.run_steps(id) as u64);
             }
             r
         })

@@ -144,6 +144,27 @@ pub fn adapters() -> Vec<AdapterSummary> {
     sorted_adapters().iter().map(AdapterSummary::of).collect()
 }
 
+/// The run-steps each of `dispatches` dispatches of `chunk` steps integrates over runs of
+/// `specs[i].steps` steps, in O(runs + dispatches): a run takes `chunk` in each dispatch before
+/// the one it ends in and its remainder there.
+fn dispatch_run_steps(specs: &[RunSpec], chunk: u32, dispatches: u32) -> Vec<u64> {
+    let k = dispatches as usize;
+    // Runs whose last (partial or whole) chunk is dispatch j, and the steps they take in it.
+    let (mut ending, mut last) = (vec![0u64; k + 1], vec![0u64; k + 1]);
+    for s in specs.iter().filter(|s| s.steps > 0) {
+        let j = ((s.steps - 1) / chunk) as usize;
+        ending[j] += 1;
+        last[j] += (s.steps - j as u32 * chunk) as u64;
+    }
+    let mut active = specs.iter().filter(|s| s.steps > 0).count() as u64;
+    (0..k)
+        .map(|j| {
+            active -= ending[j];
+            active * chunk as u64 + last[j]
+        })
+        .collect()
+}
+
 /// Every terrain profile of a plan, one after the other: the shaders' `terrain_bank`, with each
 /// case's (offset, length, 1/spacing).
 pub struct TerrainBank {
@@ -1046,14 +1067,14 @@ impl GpuEngine {
             .expect("start-up slot")
             .first_dispatch_s
             .is_none();
-        // Run-steps of the batch's runs done by the dispatches so far, reported to `stop`.
-        let done_by = |step: u64| -> u64 { specs.iter().map(|r| (r.steps as u64).min(step)).sum() };
-        for k in 0..max_steps.div_ceil(chunk_steps) {
-            let step = k as u64 * chunk_steps as u64;
+        let dispatches = max_steps.div_ceil(chunk_steps);
+        let per_dispatch = dispatch_run_steps(&specs, chunk_steps, dispatches);
+        for k in 0..dispatches {
+            // The run-steps of the dispatch before, for progress.
             let done = if k == 0 {
                 0
             } else {
-                done_by(step) - done_by(step - chunk_steps as u64)
+                per_dispatch[k as usize - 1]
             };
             if stop(done) {
                 return Err(GpuError::Stopped);
@@ -1164,5 +1185,43 @@ impl ModelTask for GpuRange<'_> {
         let g = self.engine;
         let pipeline = g.pipeline(M::NAME, self.prepared.has_bands(), shader::<M>)?;
         g.run_model::<M>(&pipeline, self.plan, self.prepared, self.runs, self.stop)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{dispatch_run_steps, RunSpec};
+
+    /// Each dispatch's run-steps are what a run integrates between its steps k·chunk and
+    /// (k + 1)·chunk, summed over the runs (counted the slow way), and they add up to the batch.
+    #[test]
+    fn dispatches_count_the_run_steps_they_integrate() {
+        let spec = |steps| RunSpec {
+            steps,
+            ..RunSpec::default()
+        };
+        let specs: Vec<RunSpec> = [0, 1, 64, 65, 130, 7, 128, 200]
+            .into_iter()
+            .map(spec)
+            .collect();
+        for chunk in [1, 7, 64, 100, 256] {
+            let max = specs.iter().map(|s| s.steps).max().unwrap();
+            let k = max.div_ceil(chunk);
+            let fast = dispatch_run_steps(&specs, chunk, k);
+            let slow: Vec<u64> = (0..k)
+                .map(|d| {
+                    let (a, b) = (d * chunk, (d + 1) * chunk);
+                    specs
+                        .iter()
+                        .map(|s| (s.steps.min(b) - s.steps.min(a)) as u64)
+                        .sum()
+                })
+                .collect();
+            assert_eq!(fast, slow, "chunk {chunk}");
+            assert_eq!(
+                fast.iter().sum::<u64>(),
+                specs.iter().map(|s| s.steps as u64).sum::<u64>()
+            );
+        }
     }
 }

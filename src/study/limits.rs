@@ -177,14 +177,19 @@ impl Memory {
 }
 
 /// Bytes per design as the plan and the engines hold it, before its axis indices (8 bytes
-/// each): the model, its linearisation with its stations' static travel (at most
+/// each): the model, its linearisation (with the in-plane stations' static travel, at most
 /// [`MAX_STATIONS`](super::spec::MAX_STATIONS)), and model M's run parameters in f64 (the
 /// larger precision).
 pub fn design_bytes<M: VehicleModel>() -> u64 {
+    let stations = if M::NAME == crate::model::in_plane::InPlane::NAME {
+        super::spec::MAX_STATIONS
+    } else {
+        0
+    };
     (std::mem::size_of::<super::plan::Design>()
         + std::mem::size_of::<super::spec::Model>()
         + std::mem::size_of::<crate::model::characteristics::Linearised>()
-        + 8 * super::spec::MAX_STATIONS
+        + 8 * stations
         + std::mem::size_of::<Option<M::Params<f64>>>()) as u64
 }
 
