@@ -854,3 +854,28 @@ fn index_axes_are_integer_columns_and_other_numbers_stay_floats() {
         .collect();
     assert_eq!(groups, [2, 3].map(serde_json::Value::from));
 }
+
+#[test]
+fn an_in_plane_design_with_another_number_of_stations_is_refused_before_it_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(study("in_plane_bump.toml")).unwrap()
+        + "\n[[variant]]\nname = \"five\"\n\"in_plane.station_positions_m\" = [1.6, 0.8, 0.0, -0.8, -1.6]\n";
+    let s = write_study(&dir, &text);
+    let out = tmp(&dir, "r.arrow");
+    expect_input_error(
+        &[
+            "run",
+            s.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+        ],
+        &[
+            "in_plane.station_positions_m",
+            "one value per station",
+            "expected 7 positions, got 5",
+        ],
+    );
+    assert!(!out.exists());
+}

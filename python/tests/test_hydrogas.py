@@ -773,7 +773,7 @@ def test_progress_goes_to_stderr(capsys):
     captured = capsys.readouterr()
     assert captured.out == ""
     assert "hydrogas:" in captured.err
-    assert "186/186 runs (100.0 %)" in captured.err
+    assert "186/186 runs (100.0 % of the run-steps)" in captured.err
     assert captured.err.endswith("\n")
 
 

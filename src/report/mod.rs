@@ -459,7 +459,7 @@ fn explore_section(
             .is_some_and(|c| c.data_type().is_integer());
         match number(t, name, i) {
             // Ids and counts stay integers in the page (40, not 40.0).
-            Some(v) if integer => json!(v as u64),
+            Some(v) if integer => json!(v as i64),
             Some(v) if v.is_finite() => json!(v),
             Some(_) => Value::Null,
             None if t.column_by_name(name).is_some_and(|c| !c.is_null(i)) => {

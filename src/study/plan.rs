@@ -996,6 +996,17 @@ impl Plan {
                 None if n_designs > 1 => format!(", design {d}"),
                 None => String::new(),
             };
+            // The rows hold one value per station of the base (fixed-size lists): a design with
+            // another number of stations could not be written.
+            let stations = study.base.in_plane.station_positions_m.len();
+            if model_kind == ModelKind::InPlane
+                && model.in_plane.station_positions_m.len() != stations
+            {
+                return Err(bad(format!(
+                    "key `in_plane.station_positions_m`: the result rows hold one value per station of the study's base, {stations}{which}; expected {stations} positions, got {}",
+                    model.in_plane.station_positions_m.len()
+                )));
+            }
             let state = match super::validate_model(&model) {
                 // A given value out of its range is the points' error; a design a variant or a
                 // sweep puts out of range is `invalid`, as it is without points.
