@@ -420,6 +420,25 @@ fn gpu_backend_rejects_f64() {
     );
 }
 
+/// Each row of a per-station column of the seven-station in-plane model.
+fn per_station(t: &arrow::record_batch::RecordBatch, name: &str) -> Vec<Vec<f64>> {
+    let lists = t
+        .column_by_name(name)
+        .unwrap_or_else(|| panic!("column {name}"))
+        .as_any()
+        .downcast_ref::<arrow::array::FixedSizeListArray>()
+        .unwrap()
+        .clone();
+    assert_eq!(lists.value_length(), 7, "{name}");
+    (0..t.num_rows())
+        .map(|i| {
+            let v = lists.value(i);
+            let v = v.as_any().downcast_ref::<Float64Array>().unwrap();
+            v.iter().map(|x| x.unwrap()).collect()
+        })
+        .collect()
+}
+
 #[test]
 fn in_plane_studies_run_with_per_station_columns() {
     let dir = tempfile::tempdir().unwrap();
@@ -430,20 +449,13 @@ fn in_plane_studies_run_with_per_station_columns() {
         assert_eq!(t.num_rows(), rows, "{name}");
         let status = str_col(&t, "status");
         assert!((0..t.num_rows()).all(|i| status.value(i) == "ok"), "{name}");
-        let lists = t
-            .column_by_name("sws_range_m_per_station")
-            .unwrap()
-            .as_any()
-            .downcast_ref::<arrow::array::FixedSizeListArray>()
-            .unwrap()
-            .clone();
-        assert_eq!(lists.value_length(), 7);
         // The row's column is the largest over its stations.
         let max = f64_col(&t, "sws_range_m");
-        for i in 0..t.num_rows() {
-            let v = lists.value(i);
-            let v = v.as_any().downcast_ref::<Float64Array>().unwrap();
-            let m = v.iter().flatten().fold(f64::MIN, f64::max);
+        for (i, v) in per_station(&t, "sws_range_m_per_station")
+            .iter()
+            .enumerate()
+        {
+            let m = v.iter().copied().fold(f64::MIN, f64::max);
             assert_eq!(m, max.value(i));
         }
         for c in ["pitch_rate_rms_radps", "pitch_accel_peak_radps2"] {
@@ -451,20 +463,13 @@ fn in_plane_studies_run_with_per_station_columns() {
         }
         // Every station's static travel, front first; the row's scalar is the front station's
         // (the unit the design is linearised by), from the quarter-car solve at its load share.
-        let travel = t
-            .column_by_name("static_travel_m_per_station")
-            .unwrap()
-            .as_any()
-            .downcast_ref::<arrow::array::FixedSizeListArray>()
-            .unwrap()
-            .clone();
-        assert_eq!(travel.value_length(), 7);
         let front = f64_col(&t, "static_travel_m");
-        for i in 0..t.num_rows() {
-            let v = travel.value(i);
-            let v = v.as_any().downcast_ref::<Float64Array>().unwrap();
-            assert!(v.iter().flatten().all(|d| d > 0.0), "{name} row {i}");
-            let d0 = v.value(0);
+        for (i, v) in per_station(&t, "static_travel_m_per_station")
+            .iter()
+            .enumerate()
+        {
+            assert!(v.iter().all(|&d| d > 0.0), "{name} row {i}");
+            let d0 = v[0];
             assert!(
                 (d0 - front.value(i)).abs() <= 1e-9 * d0,
                 "{name} row {i}: {d0} vs {}",
