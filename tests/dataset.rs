@@ -460,7 +460,7 @@ fn batch_logs_get_plain_progress_lines_and_quiet_gets_none() {
         lines
             .last()
             .unwrap()
-            .starts_with("progress: 100.0 % of the run-steps, 186/186 runs written"),
+            .starts_with("progress: 100.0 % of the run-steps, 186/186 runs done"),
         "{err}"
     );
     assert!(

@@ -235,9 +235,10 @@ fn runs_written(study_runs: u64, runs_to_do: u64, counts: &hydrogas::run::Counts
 }
 
 /// What `hydrogas run` shows on stderr: notes and progress unless `--quiet`, warnings always.
-/// Progress is a bar redrawn after every batch on a terminal (runs done, runs/s, time left),
-/// and otherwise (a batch log) a plain line at most every `--progress-every` seconds. A stop
-/// signal ([`Interrupt`]) stops the run.
+/// Progress is a bar as wide as the terminal, redrawn at most every [`TERMINAL_REDRAW_S`] as
+/// the engines report run-steps inside a batch (share of the run-steps, runs done, run-steps/s,
+/// time left), and otherwise (a batch log) a plain line at most every `--progress-every`
+/// seconds. A stop signal ([`Interrupt`]) stops the run.
 pub struct Printer {
     quiet: bool,
     pub terminal: bool,
@@ -281,7 +282,7 @@ impl Observer for Printer {
         let (done, total) = (p.done, p.total.max(1));
         let rate = p.run_steps as f64 / p.elapsed_s.max(1e-9);
         let text = format!(
-            "{:.1} % of the run-steps, {done}/{total} runs written, {rate:.2e} run-steps/s, {} left",
+            "{:.1} % of the run-steps, {done}/{total} runs done, {rate:.2e} run-steps/s, {} left",
             100.0 * p.fraction(),
             duration_label(p.left_s())
         );
@@ -515,7 +516,7 @@ mod tests {
     fn the_progress_line_fits_the_terminal() {
         use super::bar_line;
         let text =
-            "33.3 % of the run-steps, 1536/4608 runs written, 2.05e7 run-steps/s, 1 min 15 s left";
+            "33.3 % of the run-steps, 1536/4608 runs done, 2.05e7 run-steps/s, 1 min 15 s left";
         for columns in [12, 20, 40, 60, 80, 100, 200] {
             let line = bar_line(0.333, text, columns);
             assert_eq!(
