@@ -112,14 +112,19 @@ impl Progress {
         (self.run_steps as f64 / self.run_steps_total as f64).clamp(0.0, 1.0)
     }
 
-    /// Seconds left at the rate so far (infinite before anything is done).
+    /// Seconds left at the rate so far ([`time_left_s`]).
     pub fn left_s(&self) -> f64 {
-        let f = self.fraction();
-        if f <= 0.0 {
-            return f64::INFINITY;
-        }
-        self.elapsed_s * (1.0 - f) / f
+        time_left_s(self.elapsed_s, self.fraction())
     }
+}
+
+/// Seconds left of work `fraction` done after `elapsed_s`, at the rate so far: elapsed ·
+/// (1 − f) / f (infinite before anything is done).
+pub fn time_left_s(elapsed_s: f64, fraction: f64) -> f64 {
+    if fraction <= 0.0 {
+        return f64::INFINITY;
+    }
+    elapsed_s * (1.0 - fraction) / fraction
 }
 
 /// What a run tells its caller while it goes, and asks it. Every method has a default that
@@ -586,18 +591,17 @@ struct Batch {
 }
 
 impl Batch {
-    /// The end of the batch that starts at run `first`, at most `end`.
-    fn end(&self, plan: &Plan, first: u64, end: u64) -> u64 {
+    /// The end of the batch that starts at run `first`, at most `end`, and its planned
+    /// run-steps.
+    fn end(&self, plan: &Plan, first: u64, end: u64) -> (u64, u64) {
         let last = (first + self.runs.max(1)).min(end);
-        let Some(cap) = self.run_steps else {
-            return last;
-        };
+        let cap = self.run_steps.unwrap_or(u64::MAX);
         let (mut stop, mut steps) = (first, 0u64);
         while stop < last && (steps < cap || stop - first < self.min_runs) {
             steps += plan.run_steps(stop) as u64;
             stop += 1;
         }
-        stop
+        (stop, steps)
     }
 }
 
@@ -688,8 +692,7 @@ impl<R: CpuPrecision> Job<'_, R> {
         let mut first = runs.start;
         while first < runs.end {
             self.out.check_stop()?;
-            let last = self.out.batch.end(plan, first, runs.end);
-            let planned: u64 = (first..last).map(|i| plan.run_steps(i) as u64).sum();
+            let (last, planned) = self.out.batch.end(plan, first, runs.end);
             self.out.progress.begin_batch(planned);
             let results = run_batch(
                 plan,

@@ -179,6 +179,24 @@ pub fn did_you_mean<'a>(
     })
 }
 
+/// [`did_you_mean`] as the end of a message: "; did you mean `x`?", or nothing.
+pub fn hint<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    did_you_mean(name, candidates).map_or(String::new(), |h| format!("; {h}"))
+}
+
+/// "`name` is not a column of {of}", with the `columns` it may have meant.
+pub fn not_a_column<'a>(
+    name: &str,
+    columns: impl IntoIterator<Item = &'a str>,
+    of: &str,
+) -> String {
+    format!(
+        "`{}` is not a column of {of}{}",
+        terminal_safe(name),
+        hint(name, columns)
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -22,14 +22,10 @@ use arrow::array::{Array, AsArray};
 use arrow::datatypes::{DataType, Float64Type};
 use arrow::record_batch::RecordBatch;
 
-/// "`name` is not a column of {of}", with the columns of `t` it may have meant.
+/// [`crate::text::not_a_column`] over the columns of `t`.
 pub fn not_a_column(t: &RecordBatch, name: &str, of: &str) -> String {
     let schema = t.schema();
-    let hint = crate::text::did_you_mean(name, schema.fields().iter().map(|f| f.name().as_str()));
-    format!(
-        "`{name}` is not a column of {of}{}",
-        hint.map_or(String::new(), |h| format!("; {h}"))
-    )
+    crate::text::not_a_column(name, schema.fields().iter().map(|f| f.name().as_str()), of)
 }
 
 /// Deepest nesting of an expression: each `(` and each `not` opens one level.

@@ -88,27 +88,39 @@ impl Query {
             .map_err(|m| argument("where", m))
     }
 
+    /// The columns the query reads besides the [`carried`] ones, each with the argument that
+    /// names it (`minimize`, `maximize`, `by`, `where`).
+    pub fn arguments(&self) -> Result<Vec<(&'static str, String)>> {
+        let filter = self.checked()?;
+        let mut out: Vec<(&'static str, String)> = self
+            .objectives
+            .iter()
+            .map(|o| {
+                let name = if o.maximize { "maximize" } else { "minimize" };
+                (name, o.column.clone())
+            })
+            .collect();
+        out.extend(self.by.iter().map(|b| ("by", b.clone())));
+        out.extend(
+            filter
+                .iter()
+                .flat_map(|f| f.columns())
+                .map(|c| ("where", c)),
+        );
+        Ok(out)
+    }
+
     /// The columns the query reads besides the [`carried`] ones.
     pub fn columns(&self) -> Result<Vec<String>> {
-        let filter = self.checked()?;
-        let mut needed: Vec<String> = self.objectives.iter().map(|o| o.column.clone()).collect();
-        needed.extend(self.by.clone());
-        needed.extend(filter.iter().flat_map(|f| f.columns()));
-        Ok(needed)
+        Ok(self.arguments()?.into_iter().map(|(_, c)| c).collect())
     }
 }
 
 /// The fronts of `table` under `q`.
 pub fn fronts(table: RecordBatch, q: &Query) -> Result<Fronts> {
     let filter = q.checked()?;
-    for c in q.columns()? {
+    for (name, c) in q.arguments()? {
         if table.column_by_name(&c).is_none() {
-            let name = match q.objectives.iter().find(|o| o.column == c) {
-                _ if Some(&c) == q.by.as_ref() => "by",
-                Some(o) if o.maximize => "maximize",
-                Some(_) => "minimize",
-                None => "where",
-            };
             return Err(argument(name, not_a_column(&table, &c, "the results")));
         }
     }

@@ -170,11 +170,10 @@ pub fn group_rows(table: &RecordBatch, by: &[String]) -> Result<Vec<Vec<usize>>>
                 name: "by",
                 message: format!(
                     "expected a column of the results, got `{name}`{}",
-                    crate::text::did_you_mean(
+                    crate::text::hint(
                         name,
                         table.schema().fields().iter().map(|f| f.name().as_str())
                     )
-                    .map_or(String::new(), |h| format!("; {h}"))
                 ),
             })
         })
@@ -312,6 +311,31 @@ pub fn value(table: &RecordBatch, name: &str, row: usize) -> String {
     table
         .column_by_name(name)
         .map_or("-".into(), |c| cell(c, row))
+}
+
+/// The cell of column `name` at `row` for JSON (`--json`, the report's data): integers as
+/// integers (ids stay 40, not 40.0), finite floats as numbers, strings as strings, other kinds
+/// as their text; null, non-finite or no such column as null.
+pub fn json_cell(table: &RecordBatch, name: &str, row: usize) -> serde_json::Value {
+    use serde_json::Value;
+    let Some(c) = table.column_by_name(name) else {
+        return Value::Null;
+    };
+    if c.is_null(row) {
+        return Value::Null;
+    }
+    match c.data_type() {
+        DataType::Float64 => {
+            serde_json::Number::from_f64(c.as_primitive::<Float64Type>().value(row))
+                .map_or(Value::Null, Value::Number)
+        }
+        DataType::UInt64 => c.as_primitive::<UInt64Type>().value(row).into(),
+        DataType::UInt32 => c.as_primitive::<UInt32Type>().value(row).into(),
+        DataType::Int64 => c.as_primitive::<Int64Type>().value(row).into(),
+        DataType::Boolean => c.as_boolean().value(row).into(),
+        DataType::Utf8 => c.as_string::<i32>().value(row).into(),
+        _ => cell(c, row).into(),
+    }
 }
 
 /// A key cell as text, for the printed table.

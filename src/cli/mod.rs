@@ -481,10 +481,9 @@ fn man(path: &[String]) -> Result<()> {
             .ok_or_else(|| Error::Input {
                 file: "command line".into(),
                 message: format!(
-                    "argument `man`: `{part}` is not a command of `{}`; {}expected one of {}",
+                    "argument `man`: `{part}` is not a command of `{}`{}; expected one of {}",
                     name.replace('-', " "),
-                    hydrogas::text::did_you_mean(part, cmd.get_subcommands().map(|c| c.get_name()))
-                        .map_or(String::new(), |h| format!("{h} ")),
+                    hydrogas::text::hint(part, cmd.get_subcommands().map(|c| c.get_name())),
                     cmd.get_subcommands()
                         .map(|c| format!("`{}`", c.get_name()))
                         .collect::<Vec<_>>()
@@ -743,39 +742,13 @@ fn json_number(v: Option<f64>) -> serde_json::Value {
     }
 }
 
-/// The cell of column `name` at `row` for JSON: integers and strings as themselves, floats by
-/// [`json_number`], null (or no such column) as null.
-fn json_cell(
-    table: &arrow::record_batch::RecordBatch,
-    name: &str,
-    row: usize,
-) -> serde_json::Value {
-    use arrow::array::{Array, AsArray};
-    use arrow::datatypes::{DataType, Float64Type, Int64Type, UInt32Type, UInt64Type};
-    let Some(c) = table.column_by_name(name) else {
-        return serde_json::Value::Null;
-    };
-    if c.is_null(row) {
-        return serde_json::Value::Null;
-    }
-    match c.data_type() {
-        DataType::Float64 => json_number(Some(c.as_primitive::<Float64Type>().value(row))),
-        DataType::UInt64 => c.as_primitive::<UInt64Type>().value(row).into(),
-        DataType::UInt32 => c.as_primitive::<UInt32Type>().value(row).into(),
-        DataType::Int64 => c.as_primitive::<Int64Type>().value(row).into(),
-        DataType::Boolean => c.as_boolean().value(row).into(),
-        DataType::Utf8 => c.as_string::<i32>().value(row).into(),
-        _ => hydrogas::analysis::summary::cell(c, row).into(),
-    }
-}
-
 /// The rows of result files and dataset directories for an analysis
 /// ([`hydrogas::output::reader::read_results`]), with its warnings (also printed on stderr).
-/// `needed` names the columns arguments ask for, as (argument, column): each is read, and one
-/// the results lack is a bad argument naming the columns it may have meant.
+/// `needed` names the columns arguments ask for, as (the argument's bare name, column): each
+/// is read, and one the results lack is a bad argument naming the columns it may have meant.
 pub fn read_results(
     paths: &[PathBuf],
-    needed: &[(&str, String)],
+    needed: &[(&'static str, String)],
     keep: impl Fn(&str) -> bool,
 ) -> Result<(arrow::record_batch::RecordBatch, Vec<String>)> {
     let r = hydrogas::output::reader::read_results(paths, |n| {
@@ -786,18 +759,13 @@ pub fn read_results(
     }
     for (arg, c) in needed {
         if !r.columns.iter().any(|n| n == c) {
-            let hint = hydrogas::text::did_you_mean(c, r.columns.iter().map(String::as_str))
-                .map_or(String::new(), |h| format!("; {h}"));
-            return Err(Error::Input {
-                file: "command line".into(),
-                message: format!(
-                    "argument `{arg}`: `{}` is not a column of {}{hint}",
-                    hydrogas::text::terminal_safe(c),
-                    paths
-                        .iter()
-                        .map(|p| p.display().to_string())
-                        .collect::<Vec<_>>()
-                        .join(", ")
+            let of: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+            return Err(Error::Argument {
+                name: arg,
+                message: hydrogas::text::not_a_column(
+                    c,
+                    r.columns.iter().map(String::as_str),
+                    &of.join(", "),
                 ),
             });
         }

@@ -4,8 +4,8 @@
 pub use hydrogas::analysis::fronts::Fronts;
 use hydrogas::analysis::fronts::{carried, fronts, Query};
 use hydrogas::analysis::pareto::Objective;
-use hydrogas::analysis::summary::value;
 pub use hydrogas::analysis::summary::Robust;
+use hydrogas::analysis::summary::{json_cell, value};
 use hydrogas::error::{Error, Result};
 use hydrogas::output::file::ResultFile;
 use hydrogas::output::target::Outputs;
@@ -42,7 +42,6 @@ pub fn pareto(a: Args) -> Result<()> {
         robust: a.robust,
         reference: a.reference.map(<[f64]>::to_vec),
     };
-    let needed = query.columns()?;
     if a.plot.is_some() && query.objectives.len() != 2 {
         return Err(cli(
             "argument `--plot`: a front is drawn for two objectives".into(),
@@ -57,27 +56,7 @@ pub fn pareto(a: Args) -> Result<()> {
         .plot
         .map(|p| outputs.file(p, "argument `--plot`"))
         .transpose()?;
-    let mut asked: Vec<(&str, String)> = query
-        .objectives
-        .iter()
-        .map(|o| {
-            let arg = if o.maximize {
-                "--maximize"
-            } else {
-                "--minimize"
-            };
-            (arg, o.column.clone())
-        })
-        .collect();
-    asked.extend(query.by.iter().map(|b| ("--by", b.clone())));
-    asked.extend(
-        needed
-            .iter()
-            .filter(|c| !asked.iter().any(|(_, a)| a == *c))
-            .map(|c| ("--where", c.clone()))
-            .collect::<Vec<_>>(),
-    );
-    let (table, _) = super::read_results(a.datasets, &asked, carried)?;
+    let (table, _) = super::read_results(a.datasets, &query.arguments()?, carried)?;
     let fronts = fronts(table, &query)?;
     if let Some(target) = &target {
         let out = fronts.ranked()?;
@@ -148,21 +127,21 @@ fn fronts_json(f: &Fronts, rows: usize) -> serde_json::Value {
                 .take(rows)
                 .map(|&i| {
                     json!({
-                        "id": super::json_cell(&f.table, id, i),
-                        "objectives": f.objectives.iter().map(|o| super::json_cell(&f.table, &o.column, i)).collect::<Vec<_>>(),
+                        "id": json_cell(&f.table, id, i),
+                        "objectives": f.objectives.iter().map(|o| json_cell(&f.table, &o.column, i)).collect::<Vec<_>>(),
                         "crowding_distance": super::json_number(f.analysis.crowding[i]),
                         "knee": f.analysis.knee[i],
                     })
                 })
                 .collect();
             json!({
-                "group": f.by.first().map(|b| json!({ "column": b, "value": super::json_cell(&f.table, b, g.first_row) })),
+                "group": f.by.first().map(|b| json!({ "column": b, "value": json_cell(&f.table, b, g.first_row) })),
                 "rows": g.rows,
                 "ranked": g.ranked,
                 "front": g.front,
                 "hypervolume": super::json_number(g.hypervolume),
                 "reference": g.reference.iter().map(|&r| super::json_number(Some(r))).collect::<Vec<_>>(),
-                "knee": g.knee_row.map(|k| super::json_cell(&f.table, id, k)),
+                "knee": g.knee_row.map(|k| json_cell(&f.table, id, k)),
                 "members": shown,
                 "more_on_the_front": front.len().saturating_sub(rows),
             })

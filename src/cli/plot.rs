@@ -27,20 +27,20 @@ pub fn sweep(
         .map(Expr::parse)
         .transpose()
         .map_err(|m| cli(format!("argument `--where`: {m}")))?;
-    let mut needed = vec![("--x", x.to_string()), ("--y", y.to_string())];
-    needed.extend(by.map(|b| ("--by", b.to_string())));
+    let mut needed = vec![("x", x.to_string()), ("y", y.to_string())];
+    needed.extend(by.map(|b| ("by", b.to_string())));
     needed.extend(
         filter
             .iter()
             .flat_map(|f| f.columns())
-            .map(|c| ("--where", c)),
+            .map(|c| ("where", c)),
     );
     let (table, _) = super::read_results(datasets, &needed, |n| n == "status")?;
-    for (arg, c) in [("--x", x), ("--y", y)] {
+    for (arg, c) in [("x", x), ("y", y)] {
         let t = table.column_by_name(c).map(|a| a.data_type().clone());
         if !t.as_ref().is_some_and(|t| t.is_numeric()) {
             return Err(cli(format!(
-                "argument `{arg}`: `{c}` is not a numeric column; expected a parameter or a metric"
+                "argument `--{arg}`: `{c}` is not a numeric column; expected a parameter or a metric"
             )));
         }
     }
@@ -112,7 +112,7 @@ pub fn exposure(
     let asked: Vec<(&str, String)> = filter
         .iter()
         .flat_map(|f| f.columns())
-        .map(|c| ("--where", c))
+        .map(|c| ("where", c))
         .collect();
     let (table, _) = super::read_results(datasets, &asked, |n| needed.iter().any(|c| c == n))?;
     if table.column_by_name(column).is_none() {

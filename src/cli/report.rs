@@ -16,7 +16,7 @@ pub fn report(
     let log_path = run_log_path(dataset);
     let target =
         Outputs::new(&[dataset.to_path_buf(), log_path.clone()]).file(output, "argument `-o`")?;
-    let asked: Vec<(&str, String)> = by.iter().map(|b| ("--by", b.clone())).collect();
+    let asked: Vec<(&str, String)> = by.iter().map(|b| ("by", b.clone())).collect();
     let (table, warnings) = super::read_results(&[dataset.to_path_buf()], &asked, |_| true)?;
     // The run log, if there is one: a regular file of at most 1 MiB (never a FIFO to wait on).
     let run_log = hydrogas::study::read_regular_file(&log_path, "the run log", 1 << 20)

@@ -12,7 +12,7 @@ use hydrogas::analysis::ride_limit::{
 use hydrogas::engine::Precision;
 use hydrogas::error::{Error, Result};
 use hydrogas::metrics::exposure::REFERENCE_DAY_H;
-use hydrogas::output::arrow::{axis_column, axis_type};
+use hydrogas::output::arrow::{axis_column, axis_types};
 use hydrogas::output::file::ResultFile;
 use hydrogas::output::target::Outputs;
 use hydrogas::study::plan::Plan;
@@ -182,8 +182,7 @@ fn table(
                 .enumerate()
                 .map(|(a, axis)| (axis, a, false)),
         );
-    for (axis, a, is_design) in axes {
-        let t = axis_type(plan, axis);
+    for ((axis, a, is_design), t) in axes.zip(axis_types(plan)) {
         fields.push(Field::new(axis.name.clone(), t.clone(), false));
         let idx = limits.iter().map(|l| {
             if is_design {

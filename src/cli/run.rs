@@ -286,13 +286,9 @@ impl Observer for Printer {
             100.0 * p.fraction(),
             duration_label(p.left_s())
         );
-        if self.terminal {
-            eprint!("\r{}", bar_line(p.fraction(), &text, terminal_columns()));
-            if done >= total {
-                eprintln!();
-            }
-        } else {
-            eprintln!("progress: {text}");
+        draw(self.terminal, p.fraction(), &text);
+        if self.terminal && done >= total {
+            eprintln!();
         }
     }
     fn stop(&self) -> Option<Stop> {
@@ -376,21 +372,12 @@ impl Meter {
             return;
         }
         let elapsed = now.duration_since(st.phase_start).as_secs_f64();
-        let left = if fraction > 0.0 {
-            elapsed * (1.0 - fraction) / fraction
-        } else {
-            f64::INFINITY
-        };
         let text = format!(
             "{what} ({:.1} %), {} left",
             100.0 * fraction,
-            duration_label(left)
+            duration_label(hydrogas::run::time_left_s(elapsed, fraction))
         );
-        if self.terminal {
-            eprint!("\r{}", bar_line(fraction, &text, terminal_columns()));
-        } else {
-            eprintln!("progress: {text}");
-        }
+        draw(self.terminal, fraction, &text);
         st.shown = Some(now);
         st.open = self.terminal;
     }
@@ -402,6 +389,15 @@ impl Meter {
             eprintln!();
             st.open = false;
         }
+    }
+}
+
+/// A progress report on stderr: the bar redrawn in place on a terminal, else a plain line.
+fn draw(terminal: bool, fraction: f64, text: &str) {
+    if terminal {
+        eprint!("\r{}", bar_line(fraction, text, terminal_columns()));
+    } else {
+        eprintln!("progress: {text}");
     }
 }
 

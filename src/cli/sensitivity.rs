@@ -118,11 +118,9 @@ pub fn sensitivity(a: &Args) -> Result<()> {
     let columns: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
     for m in a.metrics {
         if !columns.contains(&m.as_str()) {
-            let hint = hydrogas::text::did_you_mean(m, columns.iter().copied())
-                .map_or(String::new(), |h| format!("; {h}"));
             return Err(cli(format!(
-                "argument `--metric`: `{}` is not a column of this model's results{hint}",
-                terminal_safe(m)
+                "argument `--metric`: {}",
+                hydrogas::text::not_a_column(m, columns.iter().copied(), "this model's results")
             )));
         }
     }

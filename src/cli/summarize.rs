@@ -1,6 +1,8 @@
 //! `hydrogas summarize`: robustness statistics of every metric over terrain realisations.
 
-use hydrogas::analysis::summary::{cell, is_factor, summarize as summary_table, STATISTICS};
+use hydrogas::analysis::summary::{
+    cell, is_factor, json_cell, summarize as summary_table, STATISTICS,
+};
 use hydrogas::error::{Error, Result};
 use hydrogas::output::file::ResultFile;
 use hydrogas::output::target::Outputs;
@@ -26,7 +28,7 @@ pub fn summarize(a: &Args) -> Result<()> {
         .map(|o| Outputs::new(a.datasets).file(o, "argument `-o`"))
         .transpose()?;
     // Files or dataset directories, every column (the statistics cover all metrics).
-    let asked: Vec<(&str, String)> = a.by.iter().map(|b| ("--by", b.clone())).collect();
+    let asked: Vec<(&str, String)> = a.by.iter().map(|b| ("by", b.clone())).collect();
     let (table, _) = super::read_results(a.datasets, &asked, |_| true)?;
     let summary = summary_table(&table, a.by)?;
     let schema = summary.schema();
@@ -37,8 +39,7 @@ pub fn summarize(a: &Args) -> Result<()> {
         .collect();
     for m in a.metrics {
         if !metrics.contains(&m.as_str()) {
-            let hint = hydrogas::text::did_you_mean(m, metrics.iter().copied())
-                .map_or(String::new(), |h| format!("; {h}"));
+            let hint = hydrogas::text::hint(m, metrics.iter().copied());
             return Err(Error::Input {
                 file: "command line".into(),
                 message: format!(
@@ -68,7 +69,7 @@ pub fn summarize(a: &Args) -> Result<()> {
         let cells = |names: &[String], i: usize| -> Map<String, Value> {
             names
                 .iter()
-                .map(|n| (n.clone(), super::json_cell(&summary, n, i)))
+                .map(|n| (n.clone(), json_cell(&summary, n, i)))
                 .collect()
         };
         let groups: Vec<Value> = (0..shown)
@@ -81,7 +82,7 @@ pub fn summarize(a: &Args) -> Result<()> {
                             .iter()
                             .map(|s| {
                                 let name = format!("{m}_{s}");
-                                (s.to_string(), super::json_cell(&summary, &name, i))
+                                (s.to_string(), json_cell(&summary, &name, i))
                             })
                             .collect();
                         (m.clone(), Value::Object(stats))
@@ -90,8 +91,8 @@ pub fn summarize(a: &Args) -> Result<()> {
                 json!({
                     "key": cells(a.by, i),
                     "factors": cells(&factors, i),
-                    "runs": super::json_cell(&summary, "runs", i),
-                    "runs_ok": super::json_cell(&summary, "runs_ok", i),
+                    "runs": json_cell(&summary, "runs", i),
+                    "runs_ok": json_cell(&summary, "runs_ok", i),
                     "statistics": statistics,
                 })
             })

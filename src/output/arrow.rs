@@ -10,7 +10,7 @@ use crate::metrics::boundaries::BoundaryExposure;
 use crate::metrics::comfort::{comfort_label, COMFORT_METRICS};
 use crate::metrics::FLOAT_METRICS;
 use crate::model::{DetailColumn, DetailKind, DetailValue};
-use crate::study::plan::{Axis, DesignState, Plan};
+use crate::study::plan::{get_path, Axis, DesignState, Plan};
 use arrow::array::{
     ArrayRef, FixedSizeListArray, Float64Array, Int64Array, StringArray, UInt32Array, UInt64Array,
 };
@@ -29,33 +29,34 @@ pub struct Provenance {
     pub precision: String,
 }
 
-/// The type of an axis's column: Int64 for a parameter the model holds as an integer (a
-/// terrain realisation index, a number of waves) when every value is whole, Float64 for other
-/// numbers, else Utf8 (names, and a list or table a variant sets).
-pub fn axis_type(plan: &Plan, axis: &Axis) -> DataType {
-    if !axis.is_numeric() {
-        return DataType::Utf8;
-    }
-    let whole = axis.values.iter().all(|v| {
-        v.as_integer().is_some()
-            || v.as_float()
-                .is_some_and(|f| f.fract() == 0.0 && f.abs() < 9e15)
-    });
-    let integer = whole
-        && Value::try_from(&plan.study.base).is_ok_and(|tree| {
-            axis.name
-                .split('.')
-                .try_fold(&tree, |v, seg| v.as_table()?.get(seg))
-                .is_some_and(Value::is_integer)
-        });
-    if integer {
-        DataType::Int64
-    } else {
-        DataType::Float64
-    }
+/// The types of the plan's axis columns, design axes then terrain axes: Int64 for a parameter
+/// the model holds as an integer (a terrain realisation index, a number of waves) when every
+/// value is whole, Float64 for other numbers, else Utf8 (names, and a list or table a variant
+/// sets).
+pub fn axis_types(plan: &Plan) -> Vec<DataType> {
+    let tree = match Value::try_from(&plan.study.base) {
+        Ok(Value::Table(t)) => t,
+        _ => toml::Table::new(),
+    };
+    let integer = |axis: &Axis| {
+        axis.values.iter().all(|v| {
+            v.as_integer().is_some()
+                || v.as_float()
+                    .is_some_and(|f| f.fract() == 0.0 && f.abs() < 9e15)
+        }) && get_path(&tree, &axis.name).is_some_and(Value::is_integer)
+    };
+    plan.design_axes
+        .iter()
+        .chain(&plan.terrain_axes)
+        .map(|axis| match axis.is_numeric() {
+            false => DataType::Utf8,
+            true if integer(axis) => DataType::Int64,
+            true => DataType::Float64,
+        })
+        .collect()
 }
 
-/// The column of an axis's values picked by `index`, of type `t` ([`axis_type`]): names as
+/// The column of an axis's values picked by `index`, of type `t` ([`axis_types`]): names as
 /// they are, a list or table a variant sets as its TOML text.
 pub fn axis_column(values: &[Value], index: impl Iterator<Item = usize>, t: &DataType) -> ArrayRef {
     let num = |v: &Value| {
@@ -87,8 +88,8 @@ pub fn schema(plan: &Plan, provenance: &Provenance) -> Result<Arc<Schema>> {
         Field::new("design_id", DataType::UInt64, false),
         Field::new("terrain_id", DataType::UInt64, false),
     ];
-    for axis in plan.design_axes.iter().chain(&plan.terrain_axes) {
-        let t = axis_type(plan, axis);
+    let types = axis_types(plan);
+    for (axis, t) in plan.design_axes.iter().chain(&plan.terrain_axes).zip(types) {
         fields.push(
             Field::new(axis.name.clone(), t, false).with_metadata(HashMap::from([(
                 AXIS_KEY.to_string(),

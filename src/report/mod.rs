@@ -453,21 +453,7 @@ fn explore_section(
     } else {
         HashMap::new()
     };
-    let cell = |name: &str, i: usize| -> Value {
-        let integer = t
-            .column_by_name(name)
-            .is_some_and(|c| c.data_type().is_integer());
-        match number(t, name, i) {
-            // Ids and counts stay integers in the page (40, not 40.0).
-            Some(v) if integer => json!(v as i64),
-            Some(v) if v.is_finite() => json!(v),
-            Some(_) => Value::Null,
-            None if t.column_by_name(name).is_some_and(|c| !c.is_null(i)) => {
-                json!(value(t, name, i))
-            }
-            None => Value::Null,
-        }
-    };
+    let cell = |name: &str, i: usize| crate::analysis::summary::json_cell(t, name, i);
     let rows: Vec<Value> = order
         .iter()
         .map(|&i| {

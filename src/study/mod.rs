@@ -104,8 +104,9 @@ fn keyed_toml_error(e: serde_path_to_error::Error<toml::de::Error>) -> String {
             .skip(1)
             .step_by(2)
             .collect();
-        if let Some(hint) = crate::text::did_you_mean(&field, fields) {
-            message = format!("{}; {hint}", message.trim_end());
+        let hint = crate::text::hint(&field, fields);
+        if !hint.is_empty() {
+            message = format!("{}{hint}", message.trim_end());
         }
         key = if key.ends_with(&field) {
             key

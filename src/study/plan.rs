@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::metrics::boundaries::BoundaryTable;
 use crate::model::characteristics::Linearised;
 use crate::model::{with_model, DetailColumn, ModelTask, NoEquilibrium, VehicleModel};
-use crate::text::{did_you_mean, number};
+use crate::text::{hint, number};
 use toml::Value;
 
 /// One varied quantity and its values, named by its dotted path (the output column's name).
@@ -211,10 +211,7 @@ fn with_hint(base: &toml::Table, path: &str, message: String) -> String {
         flatten(k, v, &mut leaves);
     }
     let paths = leaves.iter().map(|(p, _)| p.as_str()).chain(["speed_kmh"]);
-    match did_you_mean(path, paths) {
-        Some(hint) => format!("{message}; {hint}"),
-        None => message,
-    }
+    format!("{message}{}", hint(path, paths))
 }
 
 /// Applies overrides to the base and deserialises the result strictly; a path that is not a
@@ -244,7 +241,7 @@ fn axis_values(
             if let Some(k) = t.keys().find(|k| !RANGE.contains(&k.as_str())) {
                 return Err(format!(
                     "key `sweep.\"{key}\".{k}`: expected only `from`, `to` and `steps`{}",
-                    did_you_mean(k, RANGE).map_or(String::new(), |h| format!("; {h}"))
+                    hint(k, RANGE)
                 ));
             }
             let num = |k: &str| {
@@ -424,7 +421,7 @@ fn variant_columns(base: &toml::Table, variant_overrides: &[Vec<(String, Value)>
 }
 
 /// The value at dotted `path` of a parameter tree.
-fn get_path<'a>(tree: &'a toml::Table, path: &str) -> Option<&'a Value> {
+pub(crate) fn get_path<'a>(tree: &'a toml::Table, path: &str) -> Option<&'a Value> {
     let mut segments = path.split('.');
     let mut value = tree.get(segments.next()?)?;
     for seg in segments {

@@ -5,7 +5,7 @@
 //! coordinates, seeded by the study seed alone, so shards and batches see the same points.
 
 use crate::terrain::SplitMix64;
-use crate::text::did_you_mean;
+use crate::text::hint;
 use std::f64::consts::SQRT_2;
 use toml::Value;
 
@@ -560,7 +560,7 @@ pub fn parse(table: &toml::Table) -> Result<SampleSpec, String> {
     if let Some(k) = table.keys().find(|k| !KEYS.contains(&k.as_str())) {
         return Err(format!(
             "key `sample.{k}`: expected only `method`, `count`, `levels`, `trajectories`, `second_order` and `factors`{}",
-            did_you_mean(k, KEYS).map_or(String::new(), |h| format!("; {h}"))
+            hint(k, KEYS)
         ));
     }
     let method = match table.get("method").and_then(|m| m.as_str()) {
@@ -739,7 +739,7 @@ fn parse_distribution(path: &str, v: &Value) -> Result<Distribution, String> {
             "{}: not a key of a `{name}` distribution (expected {}){}",
             key(k),
             allowed[1..].join(", "),
-            did_you_mean(k, allowed.iter().copied()).map_or(String::new(), |h| format!("; {h}"))
+            hint(k, allowed.iter().copied())
         ));
     }
     let num = |k: &str| -> Result<Option<f64>, String> {

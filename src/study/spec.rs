@@ -825,8 +825,7 @@ impl<'de> Deserialize<'de> for Terrain {
                 "key `terrain.{}`: unknown for a `{kind}` course; expected `kind` or one of {}{}",
                 crate::text::excerpt(k.as_bytes()),
                 listed(fields.known.iter().copied()),
-                crate::text::did_you_mean(k, fields.known.iter().copied())
-                    .map_or(String::new(), |h| format!("; {h}"))
+                crate::text::hint(k, fields.known.iter().copied())
             ))),
             None => Ok(terrain),
         }
