@@ -214,9 +214,9 @@ fn check_problem(problem: &Problem) -> Result<()> {
     for o in &problem.objectives {
         if !is_metric(&o.column) {
             return Err(cli(format!(
-                "argument `--{}`: the optimiser's objectives are metrics (robust over terrain cases and speeds); `{}` is not a metric",
+                "argument `--{}`: the optimiser's objectives are metrics (robust over terrain cases and speeds); {}",
                 if o.maximize { "maximize" } else { "minimize" },
-                o.column
+                crate::analysis::summary::not_a_metric(&o.column)
             )));
         }
     }

@@ -884,3 +884,53 @@ fn an_in_plane_design_with_another_number_of_stations_is_refused_before_it_runs(
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn a_mistyped_metric_of_the_optimiser_or_a_robust_front_names_the_metric_meant() {
+    let dir = tempfile::tempdir().unwrap();
+    let results = tmp(&dir, "sweep.arrow");
+    let r = results.to_str().unwrap();
+    common::run_cpu(&study("paper_csky_sweep.toml"), r, &[]);
+    expect_input_error(
+        &[
+            "pareto",
+            r,
+            "--minimize",
+            "accel_rms_mps2",
+            "--minimize",
+            "sws_range_m",
+            "--minimize",
+            "speed_kmh",
+            "--robust",
+            "p95",
+        ],
+        &["`speed_kmh` is not a metric"],
+    );
+    let opt = format!("{}/opt/", dir.path().display());
+    expect_input_error(
+        &[
+            "optimize",
+            &study("optimize_skyhook.toml"),
+            "-o",
+            &opt,
+            "--minimize",
+            "accel_rms_mp2",
+            "--minimize",
+            "sws_range_m",
+        ],
+        &["`accel_rms_mp2` is not a metric; did you mean `accel_rms_mps2`?"],
+    );
+    expect_input_error(
+        &[
+            "sensitivity",
+            &study("sensitivity_skyhook.toml"),
+            "-o",
+            &opt,
+            "--metric",
+            "sws_rnage_m",
+            "--indices",
+            tmp(&dir, "i.arrow").to_str().unwrap(),
+        ],
+        &["`sws_rnage_m` is not a metric; did you mean `sws_range_m`?"],
+    );
+}

@@ -199,8 +199,8 @@ fn robust_objectives(objectives: &[Objective], robust: Robust) -> Result<Vec<Obj
                 return Err(argument(
                     "robust",
                     format!(
-                        "aggregates metrics over realisations; `{}` is not a metric",
-                        o.column
+                        "aggregates metrics over realisations; {}",
+                        super::summary::not_a_metric(&o.column)
                     ),
                 ));
             }

@@ -48,11 +48,26 @@ const RUN_COLUMNS: [&str; 6] = [
 
 /// Whether a column is a per-run metric.
 pub fn is_metric(name: &str) -> bool {
-    FLOAT_METRICS.contains(&name)
-        || COMFORT_METRICS.contains(&name)
-        || PITCH_METRICS.contains(&name)
-        || BOUNDARY_COLUMNS[0] == name
-        || name == "stop_contacts"
+    metrics().any(|m| m == name)
+}
+
+/// Every per-run metric's column name (of either model; the exposure hours only with bands).
+pub fn metrics() -> impl Iterator<Item = &'static str> {
+    FLOAT_METRICS
+        .iter()
+        .chain(&COMFORT_METRICS)
+        .chain(&PITCH_METRICS)
+        .copied()
+        .chain([BOUNDARY_COLUMNS[0], "stop_contacts"])
+}
+
+/// "`name` is not a metric", with the metrics it may have meant.
+pub fn not_a_metric(name: &str) -> String {
+    format!(
+        "`{}` is not a metric{}",
+        crate::text::terminal_safe(name),
+        crate::text::hint(name, metrics())
+    )
 }
 
 /// Whether a metric is a good, larger better: the hours of driving a day that reach an

@@ -89,7 +89,8 @@ pub fn sensitivity(a: &Args) -> Result<()> {
     for m in a.metrics {
         if !is_metric(m) {
             return Err(cli(format!(
-                "argument `--metric`: expected a metric column (accel_rms_mps2, sws_used_fraction, absorbed_power_w …), got `{m}`"
+                "argument `--metric`: expected a metric column (accel_rms_mps2, sws_used_fraction, absorbed_power_w …); {}",
+                hydrogas::analysis::summary::not_a_metric(m)
             )));
         }
     }
