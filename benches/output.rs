@@ -5,7 +5,8 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use hydrogas::engine::cpu::{run_range, Prepared};
 use hydrogas::output::arrow::{record_batch, schema, Provenance};
-use hydrogas::output::file::{Format, ResultFile, ROWS_PER_RECORD_BATCH};
+use hydrogas::output::file::{Format, ResultFile};
+use hydrogas::study::limits::ROWS_PER_RECORD_BATCH;
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use std::path::Path;

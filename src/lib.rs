@@ -5,6 +5,8 @@ pub mod analysis;
 pub mod bench;
 pub mod engine;
 pub mod error;
+pub mod files;
+pub mod kahan;
 pub mod labels;
 pub mod layout;
 pub mod metrics;

@@ -553,7 +553,7 @@ pub fn optimize<O: Observer>(
     let mut setup = Setup {
         version: env!("CARGO_PKG_VERSION").into(),
         study: study.info.name.clone(),
-        study_sha256: crate::output::dataset::sha256_hex(study.text.as_bytes()),
+        study_sha256: crate::files::sha256_hex(study.text.as_bytes()),
         objectives: problem
             .objectives
             .iter()

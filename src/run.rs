@@ -5,15 +5,14 @@
 
 use crate::engine::cpu::{CpuPrecision, Prepared};
 use crate::engine::gpu::GpuEngine;
-use crate::engine::{run_batch, Engine, Precision, RunResult, Status};
+use crate::engine::{run_batch, Engine, Precision};
 use crate::error::{Error, Result};
+use crate::model::vehicle::{RunResult, Status};
 use crate::output::arrow::{record_batch, schema, Provenance};
-use crate::output::dataset::{
-    manifest_path, part_path, part_range, sha256_file, shard_parts, survey, with_identity,
-    write_manifest, Identity, Manifest,
-};
-use crate::output::file::{Format, ResultFile, ROWS_PER_RECORD_BATCH};
+use crate::output::dataset::{with_identity, Identity, Part, Shard, Split};
+use crate::output::file::{Format, ResultFile};
 use crate::output::target::{write_atomic, Outputs, Target};
+use crate::study::limits::ROWS_PER_RECORD_BATCH;
 use crate::study::plan::Plan;
 use arrow::datatypes::Schema;
 use arrow::record_batch::RecordBatch;
@@ -64,18 +63,6 @@ pub enum Sink {
     /// [`RunSummary::table`] (no file, no run log): for a program that uses the rows at once.
     /// Their size is checked against `[limits] max_memory_bytes` before any run.
     Memory,
-}
-
-/// How a dataset directory is split and whether an earlier run is continued.
-#[derive(Clone, Copy, Debug)]
-pub struct Split {
-    /// Runs per part (the last part may hold fewer).
-    pub part_runs: u64,
-    /// This process's shard, from 0, of `shards`.
-    pub shard: u64,
-    pub shards: u64,
-    /// Keep the parts an earlier run finished whole and write the missing or damaged ones.
-    pub resume: bool,
 }
 
 /// The signal that stops a run: its name and number (`SIGINT`, 2).
@@ -207,7 +194,7 @@ pub fn run_study<O: Observer>(
         }
         Sink::Dataset(output, d) => {
             let dir = outputs.dir(output, "argument `-o`")?;
-            let log = dir.join(format!("_run-{:04}-of-{:04}.json", d.shard, d.shards));
+            let log = d.run_log_path(&dir);
             (Target::File(dir), Some(Target::File(log)), Some(d))
         }
         Sink::Memory => {
@@ -258,18 +245,11 @@ pub fn run_study<O: Observer>(
     let start = Instant::now();
     let todo = match split {
         None => plan.runs(),
-        Some(d) => shard_parts(plan.runs(), d.part_runs, d.shard, d.shards)
-            .into_iter()
-            .map(|i| part_range(plan.runs(), d.part_runs, i).count() as u64)
-            .sum(),
+        Some(d) => d.runs(plan.runs()).count() as u64,
     };
     let todo_run_steps: u64 = match split {
         None => plan.size.run_steps,
-        Some(d) => shard_parts(plan.runs(), d.part_runs, d.shard, d.shards)
-            .into_iter()
-            .flat_map(|i| part_range(plan.runs(), d.part_runs, i))
-            .map(|i| plan.run_steps(i) as u64)
-            .sum(),
+        Some(d) => d.runs(plan.runs()).map(|i| plan.run_steps(i) as u64).sum(),
     };
     let progress = Ticker::new(todo, todo_run_steps, options.progress_every_s, observer);
     let out = Output {
@@ -855,184 +835,33 @@ fn write_all<R: CpuPrecision>(
     }
 }
 
-/// Holds shard `shard`'s lock file in `dir` until the process ends (the kernel releases it on
-/// any exit, SIGKILL included): a second process on the same shard is told it is in use.
-fn lock_shard(dir: &Path, d: &Split) -> Result<std::fs::File> {
-    let path = dir.join(format!("_shard-{:04}.lock", d.shard));
-    let file = std::fs::OpenOptions::new()
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(&path)
-        // On a read-only location an existing lock file still locks.
-        .or_else(|_| std::fs::File::open(&path))
-        .map_err(|e| Error::input(&path, format!("cannot create the shard's lock file: {e}")))?;
-    match file.try_lock() {
-        Ok(()) => Ok(file),
-        Err(std::fs::TryLockError::WouldBlock) => Err(Error::Run(format!(
-            "{}: shard {}/{} is in use by another process (it holds {}); expected one process per shard: wait for it to end, or stop it",
-            dir.display(),
-            d.shard,
-            d.shards,
-            path.display()
-        ))),
-        Err(std::fs::TryLockError::Error(e)) => Err(Error::Run(format!(
-            "{}: cannot lock: {e}",
-            path.display()
-        ))),
-    }
-}
-
-/// Claims this shard of the dataset in `dir`: under the directory's lock (so two processes
-/// starting at once see each other), checks that the directory is new, empty or a dataset of
-/// the same identity and split, takes the shard's lock (nothing is created in a directory that
-/// is refused) and returns the shard's manifest — a fresh one, written now, or with `resume` the
-/// one there — with the lock, held until it is dropped.
-fn claim_shard(
-    dir: &Path,
-    d: &Split,
-    identity: &Identity,
-    observer: &dyn Observer,
-) -> Result<(PathBuf, Manifest, std::fs::File)> {
-    let dir_file = std::fs::File::open(dir)
-        .map_err(|e| Error::input(dir, format!("cannot open the dataset directory: {e}")))?;
-    dir_file
-        .lock()
-        .map_err(|e| Error::Run(format!("{}: cannot lock: {e}", dir.display())))?;
-    let s = survey(dir)?;
-    match s.identity(dir)? {
-        Some((theirs, shards)) => {
-            if theirs.format != identity.format
-                && *theirs
-                    == (Identity {
-                        format: theirs.format,
-                        ..identity.clone()
-                    })
-            {
-                return Err(Error::input(
-                    dir,
-                    format!(
-                        "holds {} parts of this study; expected {} (argument `--format`): resume with `--format {}`, or use another directory",
-                        theirs.format.extension(),
-                        identity.format.extension(),
-                        theirs.format.extension()
-                    ),
-                ));
-            }
-            let diff = identity.differences(theirs, "for this run", "in the dataset");
-            if !diff.is_empty() {
-                return Err(Error::input(
-                    dir,
-                    format!(
-                        "holds a dataset of another study or conditions ({}); expected the same study, parameters, profiles, precision, engine, part size and format: use another directory",
-                        diff.join("; ")
-                    ),
-                ));
-            }
-            if shards != d.shards {
-                return Err(Error::input(
-                    dir,
-                    format!(
-                        "holds a dataset split into {shards} shards; expected `--shard K/{shards}` (this run asks for {}/{}): one split per directory",
-                        d.shard, d.shards
-                    ),
-                ));
-            }
-            s.refuse_strays(dir)?;
-            for o in &s.others {
-                observer.warning(&format!(
-                    "{}: not a file of the dataset; left as it is",
-                    o.display()
-                ));
-            }
-        }
-        None => {
-            if let Some(f) = s
-                .parts
-                .values()
-                .chain(&s.stray_results)
-                .chain(&s.others)
-                .next()
-            {
-                return Err(Error::input(
-                    dir,
-                    format!(
-                        "is not empty and holds no hydrogas dataset (it has {}); expected a new or empty directory, or a dataset of this study",
-                        f.file_name().unwrap_or_default().to_string_lossy()
-                    ),
-                ));
-            }
-        }
-    }
-    let mpath = manifest_path(dir, d.shard, d.shards);
-    let old = s.manifests.into_iter().find(|(p, _)| *p == mpath);
-    if old.is_some() && !d.resume {
-        return Err(Error::input(
-            dir,
-            "already holds this shard of the study; add `--resume` to complete it, or use another directory",
-        ));
-    }
-    let lock = lock_shard(dir, d)?;
-    match old {
-        Some((_, old)) => Ok((mpath, old, lock)),
-        None => {
-            let fresh = Manifest {
-                identity: identity.clone(),
-                shard: d.shard,
-                shards: d.shards,
-                parts: Default::default(),
-                sha256: Default::default(),
-                complete: false,
-            };
-            write_manifest(&mpath, &fresh)?;
-            Ok((mpath, fresh, lock))
-        }
-    }
-}
-
-/// Writes this shard's parts into `dir`, recording each finished part and its SHA-256 in the
-/// shard's manifest; with `resume`, parts whose bytes still match the manifest are kept and the
-/// others (missing, damaged, replaced) are written again. The manifest is rewritten only when
-/// something changed.
+/// Writes this shard's parts into dataset `dir`: the [`Shard`] says which parts a resume keeps
+/// and records each part written.
 fn write_dataset<R: CpuPrecision>(
     job: &Job<R>,
     dir: &Path,
     d: &Split,
     counts: &mut Counts,
 ) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| {
-        Error::input(
-            dir,
-            format!("cannot create the dataset directory (argument `-o`): {e}"),
-        )
-    })?;
-    let (mpath, mut manifest, _lock) = claim_shard(dir, d, job.out.identity, job.out.observer)?;
-    for i in manifest.shard_parts() {
-        let range = manifest.part_range(i);
-        if d.resume && manifest.part_is_intact(dir, i) {
-            let plan = job.out.plan;
-            job.out.progress.tick(
-                range.end - range.start,
-                range.clone().map(|i| plan.run_steps(i) as u64).sum(),
-            );
-            continue;
+    let mut shard = Shard::claim(dir, d, job.out.identity, &|w| job.out.observer.warning(w))?;
+    for i in shard.parts() {
+        match shard.part(i)? {
+            Part::Kept(runs) => {
+                let plan = job.out.plan;
+                job.out.progress.tick(
+                    runs.end - runs.start,
+                    runs.map(|i| plan.run_steps(i) as u64).sum(),
+                );
+            }
+            Part::Write {
+                index,
+                runs,
+                target,
+            } => {
+                job.write_range(Some(&target), runs, counts)?;
+                shard.written(index)?;
+            }
         }
-        let recorded = manifest.parts.remove(&i).is_some() | manifest.sha256.remove(&i).is_some();
-        if recorded || manifest.complete {
-            manifest.complete = false;
-            write_manifest(&mpath, &manifest)?;
-        }
-        let path = part_path(dir, i, manifest.identity.format);
-        job.write_range(Some(&Target::File(path.clone())), range.clone(), counts)?;
-        let hash = sha256_file(&path)
-            .map_err(|e| Error::Run(format!("{}: reading the part back: {e}", path.display())))?;
-        manifest.parts.insert(i, range.end - range.start);
-        manifest.sha256.insert(i, hash);
-        write_manifest(&mpath, &manifest)?;
     }
-    if !manifest.complete {
-        manifest.complete = true;
-        write_manifest(&mpath, &manifest)?;
-    }
-    Ok(())
+    shard.complete()
 }

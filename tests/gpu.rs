@@ -6,10 +6,11 @@ mod common;
 
 use hydrogas::engine::cpu::{run_range, Prepared};
 use hydrogas::engine::gpu::GpuEngine;
-use hydrogas::engine::{run_batch, Engine, RunResult};
+use hydrogas::engine::{run_batch, Engine};
 use hydrogas::metrics::comfort::COMFORT_METRICS;
 use hydrogas::metrics::FLOAT_METRICS;
-use hydrogas::model::{DetailColumn, DetailValue};
+use hydrogas::model::vehicle::RunResult;
+use hydrogas::model::vehicle::{DetailColumn, DetailValue};
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use std::path::Path;

@@ -1,6 +1,7 @@
 //! The f32 elementary functions the model and the shaders share, against libm in f64.
 
-use hydrogas::real::{model_exp2_f32, model_log2_f32, KahanSum, Real};
+use hydrogas::kahan::KahanSum;
+use hydrogas::real::{model_exp2_f32, model_log2_f32, Real};
 
 #[test]
 fn model_log2_and_exp2_are_accurate_to_a_few_ulp() {

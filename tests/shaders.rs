@@ -155,6 +155,7 @@ mod layout {
 
     use hydrogas::engine::gpu::{BankRoad, Chunk, RunSpec};
     use hydrogas::engine::shaders::{in_plane_shader, quarter_car_shader, validate};
+    use hydrogas::kahan::KahanSum;
     use hydrogas::layout::{Member, Shared, WgslType};
     use hydrogas::metrics::bands::{BandFilters, BandState};
     use hydrogas::metrics::comfort::{ComfortFilters, ComfortState, OnePole, Svf, SvfState};
@@ -165,7 +166,6 @@ mod layout {
         InPlaneParams, InPlaneRunState, InPlaneState, SeatAccumulator,
     };
     use hydrogas::model::quarter_car::{QuarterCarParams, QuarterCarState, RunState};
-    use hydrogas::real::KahanSum;
     use std::collections::{BTreeMap, BTreeSet};
 
     fn entry<T: Shared>() -> (&'static str, Vec<Member>) {

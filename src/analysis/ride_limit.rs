@@ -5,7 +5,7 @@
 //! that bracket the first crossing, or refined inside that bracket by bisection over extra runs.
 
 use crate::engine::cpu::{run_at_speed, run_range_until, CpuPrecision, Prepared};
-use crate::engine::Status;
+use crate::model::vehicle::Status;
 use crate::study::plan::Plan;
 use rayon::prelude::*;
 
@@ -260,7 +260,7 @@ pub fn ride_limits_reporting<R: CpuPrecision>(
         crate::study::plan::DesignState::Ready(model, _) => model.simulation.dt_s,
         _ => f64::NAN,
     };
-    let severity = |r: &crate::engine::RunResult, design_id: u64| {
+    let severity = |r: &crate::model::vehicle::RunResult, design_id: u64| {
         (r.status == Status::Ok)
             .then(|| {
                 r.metrics

@@ -35,7 +35,7 @@ fn timed(run_steps: u64, mut work: impl FnMut() -> Result<u64>) -> Result<(u64, 
     Ok(best)
 }
 
-fn steps_of(results: &[hydrogas::engine::RunResult]) -> u64 {
+fn steps_of(results: &[hydrogas::model::vehicle::RunResult]) -> u64 {
     results.iter().map(|r| r.steps as u64).sum()
 }
 

@@ -19,7 +19,7 @@ pub fn report(
     let asked: Vec<(&str, String)> = by.iter().map(|b| ("by", b.clone())).collect();
     let (table, warnings) = super::read_results(&[dataset.to_path_buf()], &asked, |_| true)?;
     // The run log, if there is one: a regular file of at most 1 MiB (never a FIFO to wait on).
-    let run_log = hydrogas::study::read_regular_file(&log_path, "the run log", 1 << 20)
+    let run_log = hydrogas::files::read_regular_file(&log_path, "the run log", 1 << 20)
         .ok()
         .and_then(|t| serde_json::from_slice::<serde_json::Value>(&t).ok());
     let page = build(Input {

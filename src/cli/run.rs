@@ -4,10 +4,9 @@
 use super::interrupt::Interrupt;
 use hydrogas::engine::Precision;
 use hydrogas::error::{Error, Result};
+use hydrogas::output::dataset::Split;
 use hydrogas::output::file::Format;
-use hydrogas::run::{
-    run_study, Backend, Observer, Progress, RunOptions, RunSummary, Sink, Split, Stop,
-};
+use hydrogas::run::{run_study, Backend, Observer, Progress, RunOptions, RunSummary, Sink, Stop};
 use hydrogas::study::plan::Plan;
 use hydrogas::study::points::PointsSource;
 use hydrogas::study::Study;
@@ -484,7 +483,7 @@ mod tests {
 
     #[test]
     fn the_summary_line_says_whose_runs_were_written() {
-        use hydrogas::engine::Status;
+        use hydrogas::model::vehicle::Status;
         use hydrogas::run::Counts;
         let counts = |ok: u64, diverged: u64| Counts {
             statuses: [

@@ -287,7 +287,7 @@ fn index_table(
     ];
     let settings = serde_json::json!({
         "study": plan.study.info.name,
-        "study_sha256": hydrogas::output::dataset::sha256_hex(plan.study.text.as_bytes()),
+        "study_sha256": hydrogas::files::sha256_hex(plan.study.text.as_bytes()),
         "method": spec.method.as_str(),
         "count": spec.count,
         "levels": spec.levels,

@@ -6,9 +6,10 @@ pub use super::setup::{
     advance_until, advance_with_bands, never, run_result, run_setup, Prepared, RunSetup, Steps,
     Stop, STOP_CHECK_STEPS,
 };
-use super::RunResult;
 use crate::metrics::bands::{BandState, SeatSpectrum};
-use crate::model::{with_model, ModelTask, VehicleModel};
+use crate::model::vehicle::RunResult;
+use crate::model::vehicle::VehicleModel;
+use crate::model::{with_model, ModelTask};
 use crate::real::Scalar;
 use crate::study::plan::Plan;
 use rayon::prelude::*;

@@ -5,10 +5,11 @@
 
 use super::setup::{run_result, run_setup, Prepared};
 use super::shaders::shader;
-use super::RunResult;
 use crate::metrics::bands::{BandFilters, BandState};
 use crate::model::quarter_car::QuarterCar;
-use crate::model::{with_model, ModelTask, VehicleModel};
+use crate::model::vehicle::RunResult;
+use crate::model::vehicle::VehicleModel;
+use crate::model::{with_model, ModelTask};
 use crate::study::plan::Plan;
 use std::collections::HashMap;
 use std::ops::Range;

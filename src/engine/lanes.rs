@@ -7,10 +7,11 @@
 //! computes exactly what the scalar f32 engine computes.
 
 use super::setup::{advance_with_bands, never, run_result, run_setup, Prepared, Steps, Stop};
-use super::RunResult;
 use crate::metrics::bands::{BandFilters, BandState, SeatSpectrum};
 use crate::model::road::{LaneRoads, Road};
-use crate::model::{with_model, ModelTask, VehicleModel};
+use crate::model::vehicle::RunResult;
+use crate::model::vehicle::VehicleModel;
+use crate::model::{with_model, ModelTask};
 use crate::real::{F32xN, U32xN, LANES, WIDE_LANES};
 use crate::study::plan::Plan;
 use rayon::prelude::*;

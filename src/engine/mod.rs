@@ -6,38 +6,7 @@ pub mod lanes;
 pub mod setup;
 pub mod shaders;
 
-use crate::metrics::Metrics;
-
-/// How a run ended (DESIGN §3.7).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Status {
-    Ok,
-    Diverged,
-    NoEquilibrium,
-    Invalid,
-}
-
-impl Status {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Status::Ok => "ok",
-            Status::Diverged => "diverged",
-            Status::NoEquilibrium => "no_equilibrium",
-            Status::Invalid => "invalid",
-        }
-    }
-}
-
-/// One run's outcome: metrics and the model's detail values exist for `ok` runs only. For the
-/// in-plane model `metrics` holds the seat's accelerations and, for every station metric, the
-/// largest over the stations; `detail` the pitch figures and each station's own metrics.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RunResult {
-    pub status: Status,
-    pub metrics: Option<Metrics>,
-    pub steps: u32,
-    pub detail: crate::model::Detail,
-}
+use crate::model::vehicle::RunResult;
 
 /// Floating-point precision of an engine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

@@ -2,14 +2,15 @@
 //! set-up ([`RunSetup`]: road, step, length, metrics start), the row a finished run gives
 //! ([`run_result`]), and the stop-checked step loop ([`advance_with_bands`]).
 
-use super::{RunResult, Status};
 use crate::metrics::bands::{
     BandFilters, BandMetrics, BandState, NoBands, SeatBands, SeatSpectrum,
 };
 use crate::model::in_plane::{InPlane, InPlaneParams};
 use crate::model::quarter_car::{QuarterCar, QuarterCarParams};
 use crate::model::road::Road;
-use crate::model::{with_model, Finished, ModelTask, RunEnd, VehicleModel};
+use crate::model::vehicle::{Finished, RunEnd, VehicleModel};
+use crate::model::vehicle::{RunResult, Status};
+use crate::model::{with_model, ModelTask};
 use crate::real::{Real, Scalar};
 use crate::study::plan::{DesignState, Plan};
 use crate::terrain::Profile;

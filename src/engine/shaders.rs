@@ -6,7 +6,7 @@
 
 use crate::model::in_plane::InPlane;
 use crate::model::quarter_car::QuarterCar;
-use crate::model::VehicleModel;
+use crate::model::vehicle::VehicleModel;
 
 /// (file name, source) of the modules every model shares, in the order they are concatenated.
 pub const SHARED_SOURCES: [(&str, &str); 7] = [

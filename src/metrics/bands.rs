@@ -14,7 +14,8 @@
 //! digital band edges fall exactly on the analog ones at any step.
 
 use super::comfort::{svf_tick, Svf, SvfState};
-use crate::real::{Count, KahanSum, Real};
+use crate::kahan::KahanSum;
+use crate::real::{Count, Real};
 use realfft::num_complex::Complex;
 use std::f64::consts::PI;
 

@@ -89,12 +89,12 @@ impl BoundaryTable {
     /// Reads and checks a table (a regular file of at most [`MAX_BOUNDARY_BYTES`]), with the
     /// SHA-256 of its bytes; errors name the file (the caller adds the key or argument).
     pub fn read(path: &Path) -> Result<(BoundaryTable, String)> {
-        let bytes = crate::study::read_regular_file(
+        let bytes = crate::files::read_regular_file(
             path,
             "the exposure boundary table",
             MAX_BOUNDARY_BYTES,
         )?;
-        let sha256 = crate::output::dataset::sha256_hex(&bytes);
+        let sha256 = crate::files::sha256_hex(&bytes);
         let t = crate::table::read_columns(
             path,
             bytes,

@@ -8,7 +8,8 @@
 //! that stays accurate in f32 for a 0.4 Hz high-pass sampled at 2 kHz (a direct-form biquad
 //! there would move its corner by several per cent).
 
-use crate::real::{Count, KahanSum, Real};
+use crate::kahan::KahanSum;
+use crate::real::{Count, Real};
 use crate::study::spec::G_MPS2;
 use std::f64::consts::PI;
 

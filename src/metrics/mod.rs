@@ -6,7 +6,8 @@ pub mod boundaries;
 pub mod comfort;
 pub mod exposure;
 
-use crate::real::{Count, KahanSum, Real};
+use crate::kahan::KahanSum;
+use crate::real::{Count, Real};
 
 /// What one step reports to the accumulator (at the state the step starts from).
 #[derive(Clone, Copy, Debug)]

@@ -2,8 +2,10 @@
 //! natural frequencies, critical damping, damping ratio, the sanity figures of the default set,
 //! the dt stability bound, and the curves of the paper's Figs. 3, 5 and 6.
 
-use crate::model::hsu::{damper_force_n, kinematics, spring_force_n, unit_force, HsuParams};
-use crate::model::quarter_car::{static_travel_m, NoEquilibrium};
+use crate::model::hsu::{
+    damper_force_n, kinematics, spring_force_n, static_travel_m, unit_force, HsuParams,
+    NoEquilibrium,
+};
 use crate::study::spec::{Model, G_MPS2};
 
 /// Travel rate at which the passive damping ratio is quoted, m/s (DESIGN §3.1).

@@ -3,13 +3,13 @@
 //! metadata carries the tool version, the study text, the resolved base parameters as JSON, the
 //! engine, precision and seed. [`crate::output::file`] writes them as Arrow IPC or Parquet.
 
-use crate::engine::RunResult;
 use crate::error::{Error, Result};
 use crate::metrics::bands::{band_centre_hz, BandMetrics, BANDS};
 use crate::metrics::boundaries::BoundaryExposure;
 use crate::metrics::comfort::{comfort_label, COMFORT_METRICS};
 use crate::metrics::FLOAT_METRICS;
-use crate::model::{DetailColumn, DetailKind, DetailValue};
+use crate::model::vehicle::RunResult;
+use crate::model::vehicle::{DetailColumn, DetailKind, DetailValue};
 use crate::study::plan::{get_path, Axis, DesignState, Plan};
 use arrow::array::{
     ArrayRef, FixedSizeListArray, Float64Array, Int64Array, StringArray, UInt32Array, UInt64Array,

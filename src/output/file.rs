@@ -4,6 +4,7 @@
 
 use crate::error::{Error, Result};
 use crate::output::target::{Partial, Target};
+use crate::study::limits::ROWS_PER_RECORD_BATCH;
 use arrow::datatypes::Schema;
 use arrow::ipc::writer::FileWriter;
 use arrow::record_batch::RecordBatch;
@@ -16,10 +17,6 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 use std::sync::Arc;
-
-/// Rows per record batch of a result file (the last may be shorter), independent of how many
-/// runs each engine batch computes.
-pub const ROWS_PER_RECORD_BATCH: u64 = 16_384;
 
 /// Rows per Parquet row group: four record batches.
 pub const ROWS_PER_ROW_GROUP: u64 = 4 * ROWS_PER_RECORD_BATCH;

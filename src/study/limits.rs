@@ -2,11 +2,11 @@
 //! the plan's size and memory as they are checked. A study that means to exceed a ceiling
 //! raises it in a `[limits]` table, e.g. `[limits] max_runs = 1_000_000_000`.
 
-use crate::engine::RunResult;
 use crate::metrics::bands::BANDS;
 use crate::metrics::comfort::COMFORT_METRICS;
 use crate::metrics::FLOAT_METRICS;
-use crate::model::{DetailColumn, VehicleModel};
+use crate::model::vehicle::DetailColumn;
+use crate::model::vehicle::RunResult;
 use serde::Deserialize;
 
 /// Runs per study: a 10^6-run study is a night on a GPU; 10^8 is a hundred times that and a
@@ -24,6 +24,9 @@ pub const MAX_RUN_STEPS: u64 = 10_000_000_000_000;
 /// Terrain samples over every profile: 2^27 (2 700 km of road at 2 cm) holds 1.5 GiB as f32
 /// and f64.
 pub const MAX_TERRAIN_SAMPLES: u64 = 1 << 27;
+/// Rows per record batch of a result file (the last may be shorter), independent of how many
+/// runs each engine batch computes: the writer holds one while it fills it.
+pub const ROWS_PER_RECORD_BATCH: u64 = 16_384;
 /// Estimated memory of a run, bytes: 4 GiB.
 pub const MAX_MEMORY_BYTES: u64 = 4 << 30;
 
@@ -176,23 +179,6 @@ impl Memory {
     }
 }
 
-/// Bytes per design as the plan and the engines hold it, before its axis indices (8 bytes
-/// each): the model, its linearisation (with the in-plane stations' static travel, at most
-/// [`MAX_STATIONS`](super::spec::MAX_STATIONS)), and model M's run parameters in f64 (the
-/// larger precision).
-pub fn design_bytes<M: VehicleModel>() -> u64 {
-    let stations = if M::NAME == crate::model::in_plane::InPlane::NAME {
-        super::spec::MAX_STATIONS
-    } else {
-        0
-    };
-    (std::mem::size_of::<super::plan::Design>()
-        + std::mem::size_of::<super::spec::Model>()
-        + std::mem::size_of::<crate::model::characteristics::Linearised>()
-        + 8 * stations
-        + std::mem::size_of::<Option<M::Params<f64>>>()) as u64
-}
-
 /// Buffers of one profile while it is built, bytes per sample: the random section and its
 /// spectrum (complex, half the samples), the f64 profile and the engine's copy.
 const PROFILE_BUILD_BYTES_PER_SAMPLE: u64 = 8 + 8 + 8 + 8;
@@ -227,7 +213,7 @@ impl Size {
             );
         let batch = self.runs.min(h.batch_runs);
         let result_bytes = std::mem::size_of::<RunResult>() as u64 + self.row_bytes;
-        let rows = self.runs.min(crate::output::file::ROWS_PER_RECORD_BATCH);
+        let rows = self.runs.min(ROWS_PER_RECORD_BATCH);
         Memory {
             designs,
             profiles,
@@ -239,7 +225,7 @@ impl Size {
 
 /// Bytes of a result row: ids, axes, speed, status, static travel, steps, the metrics, the
 /// comfort metrics and label (8 bytes each), and the model's `detail` columns
-/// ([`DetailKind::bytes`](crate::model::DetailKind::bytes)).
+/// ([`DetailKind::bytes`](crate::model::vehicle::DetailKind::bytes)).
 pub fn row_bytes(
     design_axes: usize,
     terrain_axes: usize,

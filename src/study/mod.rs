@@ -10,8 +10,8 @@ pub mod sample;
 pub mod spec;
 
 use crate::error::{Error, Result};
+use crate::files::read_regular_file;
 use serde::Deserialize;
-pub use spec::read_regular_file;
 use spec::{Control, InPlane, Model, Simulation, StudyInfo, Suspension, Terrain, Vehicle};
 use std::path::{Path, PathBuf};
 

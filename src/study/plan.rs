@@ -4,12 +4,14 @@
 use super::limits::{self, over, Limits, Size};
 use super::points::{Points, PointsSource};
 use super::sample::{all_numbers, numbers_or_strings, Method, SampleSpec, Sampler};
-use super::spec::{Model, ModelKind, Samples, Terrain};
+use super::spec::{Model, ModelKind, Samples, Terrain, MAX_STATIONS};
 use super::Study;
 use crate::error::{Error, Result};
 use crate::metrics::boundaries::BoundaryTable;
 use crate::model::characteristics::Linearised;
-use crate::model::{with_model, DetailColumn, ModelTask, NoEquilibrium, VehicleModel};
+use crate::model::hsu::NoEquilibrium;
+use crate::model::vehicle::{DetailColumn, VehicleModel};
+use crate::model::{with_model, ModelTask};
 use crate::text::{hint, number};
 use toml::Value;
 
@@ -134,7 +136,7 @@ struct ModelFacts {
     fixed_keys: &'static [(&'static str, &'static str)],
     /// The model's own result columns ([`VehicleModel::detail_columns`]).
     detail: Vec<DetailColumn>,
-    /// Bytes of one design as held, before its axis indices ([`limits::design_bytes`]).
+    /// Bytes of one design as held, before its axis indices ([`design_bytes`]).
     design_bytes: u64,
 }
 
@@ -147,7 +149,7 @@ impl ModelTask for BaseModel<'_> {
         ModelFacts {
             fixed_keys: M::FIXED_KEYS,
             detail: M::detail_columns(self.0),
-            design_bytes: limits::design_bytes::<M>(),
+            design_bytes: design_bytes::<M>(),
         }
     }
 }
@@ -1198,6 +1200,22 @@ impl Plan {
             _ => 0,
         }
     }
+}
+
+/// Bytes per design as the plan and the engines hold it, before its axis indices (8 bytes
+/// each): the model, its linearisation (with the in-plane stations' static travel, at most
+/// [`MAX_STATIONS`]), and model M's run parameters in f64 (the larger precision).
+pub fn design_bytes<M: VehicleModel>() -> u64 {
+    let stations = if M::NAME == crate::model::in_plane::InPlane::NAME {
+        MAX_STATIONS
+    } else {
+        0
+    };
+    (std::mem::size_of::<Design>()
+        + std::mem::size_of::<Model>()
+        + std::mem::size_of::<Linearised>()
+        + 8 * stations
+        + std::mem::size_of::<Option<M::Params<f64>>>()) as u64
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 //! the design columns of the results.
 
 use crate::error::{Error, Result};
-use crate::output::dataset::sha256_hex;
+use crate::files::sha256_hex;
 use crate::study::limits::Limits;
 use arrow::array::{Array, AsArray};
 use arrow::datatypes::{DataType, Schema};
@@ -98,7 +98,7 @@ impl Points {
     /// `max_memory_bytes`) as they are read.
     pub fn read(path: &Path, named: &str, key: &str, limits: &Limits) -> Result<Points> {
         let what = "the points file";
-        let bytes = super::read_regular_file(path, what, MAX_POINTS_FILE_BYTES)?;
+        let bytes = crate::files::read_regular_file(path, what, MAX_POINTS_FILE_BYTES)?;
         let bad = |m: String| Error::input(path, format!("{what} ({key}): {m}"));
         let ext = path
             .extension()

@@ -2,9 +2,7 @@
 //! physical-range checks. Every field is addressable by its dotted path (`suspension.precharge_pa`).
 //! The bottom of the study's layers: it needs no physics, and the model and the terrain read it.
 
-use crate::error::Error;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 use std::sync::Arc;
 
 /// Standard gravity, m/s² (DESIGN §2).
@@ -1463,65 +1461,4 @@ fn spectrum_checks(
         fade_m >= 0.0 && 2.0 * fade_m <= length_m,
         "a fade of at most half the length",
     );
-}
-
-/// The bytes of the regular file `path`, refused if it holds more than `max_bytes` (even if it
-/// grows while it is read). A directory, a FIFO or a device is refused before it is opened, so
-/// that neither a FIFO nor an endless device can block the read. `what` names the file in
-/// errors (`the study file`, `the profile (key \`terrain.file\`)`).
-pub fn read_regular_file(path: &Path, what: &str, max_bytes: u64) -> crate::error::Result<Vec<u8>> {
-    use std::io::Read;
-    let cannot = |e: std::io::Error| Error::input(path, format!("cannot read {what}: {e}"));
-    let meta = std::fs::metadata(path).map_err(cannot)?;
-    if !meta.is_file() {
-        return Err(Error::input(
-            path,
-            format!(
-                "expected {what} to be a regular file, got {}",
-                file_kind(meta.file_type())
-            ),
-        ));
-    }
-    let too_big = |got: String| {
-        Error::input(
-            path,
-            format!("expected {what} to hold at most {max_bytes} bytes, got {got}"),
-        )
-    };
-    if meta.len() > max_bytes {
-        return Err(too_big(format!("{} bytes", meta.len())));
-    }
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    std::fs::File::open(path)
-        .and_then(|f| f.take(max_bytes + 1).read_to_end(&mut bytes))
-        .map_err(cannot)?;
-    if bytes.len() as u64 > max_bytes {
-        return Err(too_big("more (it grew while it was read)".into()));
-    }
-    Ok(bytes)
-}
-
-/// What a file that is not a regular file is, for an error.
-fn file_kind(t: std::fs::FileType) -> &'static str {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if t.is_fifo() {
-            return "a named pipe (FIFO)";
-        }
-        if t.is_char_device() {
-            return "a character device";
-        }
-        if t.is_block_device() {
-            return "a block device";
-        }
-        if t.is_socket() {
-            return "a socket";
-        }
-    }
-    if t.is_dir() {
-        "a directory"
-    } else {
-        "neither a regular file nor a directory"
-    }
 }

@@ -2,7 +2,8 @@
 //! once by the plan into the study's [`Samples`] and resampled by linear interpolation.
 
 use crate::error::{Error, Result};
-use crate::study::spec::{read_regular_file, Samples};
+use crate::files::read_regular_file;
+use crate::study::spec::Samples;
 use std::path::Path;
 
 /// Most bytes of a profile file: 1 GiB holds some 30 million CSV samples, 600 km at 2 cm
@@ -15,7 +16,7 @@ impl Samples {
     /// (CSV) or the row and column (Arrow), and quote the file at most in a short excerpt.
     pub fn read(path: &Path) -> Result<Samples> {
         let bytes = read_regular_file(path, "the profile (key `terrain.file`)", MAX_PROFILE_BYTES)?;
-        let sha256 = crate::output::dataset::sha256_hex(&bytes);
+        let sha256 = crate::files::sha256_hex(&bytes);
         let table = crate::table::read_columns(path, bytes, &["x_m", "z_m"], "a profile")?;
         for i in 1..table.len() {
             let (last, x) = (table.values[0][i - 1], table.values[0][i]);

@@ -8,6 +8,7 @@
 //! terrain at x(t) − (a_1 − a_i). Wheel motion is vertical (the arm's arc is neglected) and
 //! track tension is neglected. The driver's seat at a_d sees z̈ + a_d θ̈.
 
+use crate::kahan::KahanSum;
 use crate::metrics::bands::{NoBands, SeatSpectrum};
 use crate::metrics::comfort::{ComfortFilters, ComfortMetrics, ComfortState};
 use crate::metrics::{Accumulator, Metrics, FLOAT_METRICS};
@@ -15,13 +16,14 @@ use crate::model::characteristics::{linearise, Linearised};
 use crate::model::control::{
     control_update, initial_valve_opening, valve_is_state, ControlParams, ControllerState,
 };
+use crate::model::hsu::NoEquilibrium;
 use crate::model::hsu::{kinematics, spring_force_n, unit_force, HsuParams};
 use crate::model::quarter_car::unilateral_contact_n;
 use crate::model::road::{Road, RoadInput};
-use crate::model::{
-    DetailColumn, DetailKind, DetailValue, Finished, NoEquilibrium, RunEnd, VehicleModel,
+use crate::model::vehicle::{
+    DetailColumn, DetailKind, DetailValue, Finished, RunEnd, VehicleModel,
 };
-use crate::real::{Count, KahanSum, Mask, Real, Scalar};
+use crate::real::{Count, Mask, Real, Scalar};
 use crate::study::spec::{Model, G_MPS2, MAX_STATIONS};
 
 /// Units per station (left and right, lumped).
@@ -88,7 +90,7 @@ pub fn in_plane_static(m: &Model) -> Result<InPlaneStatic, NoEquilibrium> {
     let force = |d: f64| UNITS_PER_STATION * spring_force_n(&hsu, d, &kinematics(&hsu, d)).0;
     // Start from the even share (δ from the quarter-car solve with a station's load per unit).
     let share = weight / n as f64 / UNITS_PER_STATION;
-    let d0 = crate::model::quarter_car::static_travel_m(&hsu, share)?;
+    let d0 = crate::model::hsu::static_travel_m(&hsu, share)?;
     let mut x: Vec<f64> = vec![d0; n];
     x.extend([
         -(d0 + (UNITS_PER_STATION * share * 1.0 + mu * G_MPS2) / kt),

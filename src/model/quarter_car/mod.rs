@@ -11,10 +11,10 @@ use crate::model::characteristics::{linearise, Linearised};
 use crate::model::control::{
     control_update, initial_valve_opening, valve_is_state, ControlParams, ControllerState,
 };
-use crate::model::hsu::{kinematics, spring_force_n, unit_force, HsuParams};
-pub use crate::model::road::{LaneRoads, Road, RoadInput};
-use crate::model::{DetailColumn, Finished, VehicleModel};
-pub use crate::model::{NoEquilibrium, RunEnd};
+use crate::model::hsu::{static_travel_m, NoEquilibrium};
+use crate::model::hsu::{unit_force, HsuParams};
+use crate::model::road::RoadInput;
+use crate::model::vehicle::{DetailColumn, Finished, RunEnd, VehicleModel};
 use crate::real::{Count, Mask, Real, Scalar};
 use crate::study::spec::{Model, G_MPS2};
 
@@ -48,47 +48,6 @@ crate::shared_struct! {
 // every bit pattern valid.
 unsafe impl bytemuck::Zeroable for QuarterCarParams<f32> {}
 unsafe impl bytemuck::Pod for QuarterCarParams<f32> {}
-
-/// Static travel δ_s where the spring carries `load_n`, by safeguarded Newton on [0, δ_max]
-/// (f64). The spring force must rise through the load inside the travel.
-pub fn static_travel_m(hsu: &HsuParams<f64>, load_n: f64) -> Result<f64, NoEquilibrium> {
-    let force = |d: f64| spring_force_n(hsu, d, &kinematics(hsu, d)).0;
-    let (mut lo, mut hi) = (0.0, hsu.travel_max_m);
-    let (f_lo, f_hi) = (force(lo) - load_n, force(hi) - load_n);
-    if f_lo > 0.0 {
-        return Err(NoEquilibrium(format!(
-            "the spring force at full rebound ({:.0} N) already exceeds the static load ({load_n:.0} N): lower the precharge",
-            f_lo + load_n
-        )));
-    }
-    if f_hi < 0.0 {
-        return Err(NoEquilibrium(format!(
-            "the spring force at full bump ({:.0} N) cannot carry the static load ({load_n:.0} N): raise the precharge",
-            f_hi + load_n
-        )));
-    }
-    let mut d = 0.5 * (lo + hi);
-    for _ in 0..100 {
-        let f = force(d) - load_n;
-        if f.abs() <= 1e-13 * load_n {
-            break;
-        }
-        if f > 0.0 {
-            hi = d;
-        } else {
-            lo = d;
-        }
-        let h = 1e-7 * hsu.travel_max_m;
-        let slope = (force(d + h) - force(d - h)) / (2.0 * h);
-        let newton = d - f / slope;
-        d = if newton > lo && newton < hi {
-            newton
-        } else {
-            0.5 * (lo + hi)
-        };
-    }
-    Ok(d)
-}
 
 impl<R: Real> QuarterCarParams<R> {
     /// Builds the run parameters, solving the static equilibrium in f64.
