@@ -1,7 +1,7 @@
 //! `hydrogas bench`: run-steps per second of each engine on this machine, measured in one
 //! process, and the CPU/GPU ratios.
 
-use super::thread_pool;
+use super::common::{print_json, thread_pool};
 use hydrogas::bench::bench_plan;
 use hydrogas::engine::cpu::CpuPrecision;
 use hydrogas::engine::cpu::{run_range, Prepared};
@@ -44,17 +44,32 @@ fn cpu_steps<R: CpuPrecision>(plan: &Plan, prepared: &Prepared<R>) -> Result<u64
 }
 
 /// What to time, and how.
-pub struct BenchOptions {
-    pub models: Vec<ModelKind>,
-    pub sizes: Vec<u64>,
-    pub steps: u32,
-    pub threads: Option<usize>,
-    pub cpu_only: bool,
-    pub bands: bool,
-    /// The f32 lane width (default: `LaneWidth::detect`, eight AVX2 lanes where the processor has AVX2).
-    pub lane_width: Option<LaneWidth>,
-    /// Print the measurements as JSON at the end instead of the tables as they are measured.
-    pub json: bool,
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Numbers of runs to time, comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [1000u64, 10000, 100000])]
+    sizes: Vec<u64>,
+    /// RK4 steps per run (0.5 ms each).
+    #[arg(long, default_value_t = 2000)]
+    steps: u32,
+    /// Worker threads (default: all cores; at most four per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Time the CPU engine only.
+    #[arg(long)]
+    cpu_only: bool,
+    /// Time each engine without and with the seat's 1/3-octave bands, and their cost.
+    #[arg(long)]
+    bands: bool,
+    /// Vehicle models to time, comma-separated.
+    #[arg(long, value_delimiter = ',', default_values = ["quarter-car", "in-plane"])]
+    models: Vec<ModelKind>,
+    /// The CPU engine's f32 lane groups (default: eight AVX2 lanes where the processor has AVX2).
+    #[arg(long)]
+    lane_width: Option<LaneWidth>,
+    /// Print every measurement and ratio as one JSON object once all are measured.
+    #[arg(long)]
+    json: bool,
 }
 
 /// One measurement: an engine's run-steps per second on one size of one model.
@@ -101,10 +116,10 @@ struct GpuStartup {
     summary: String,
 }
 
-pub fn bench(o: &BenchOptions) -> Result<()> {
+pub fn bench(a: &Args) -> Result<()> {
     let (sizes, steps, threads, cpu_only, bands) =
-        (&o.sizes, o.steps, o.threads, o.cpu_only, o.bands);
-    let width = o.lane_width.unwrap_or_else(LaneWidth::detect);
+        (&a.sizes, a.steps, a.threads, a.cpu_only, a.bands);
+    let width = a.lane_width.unwrap_or_else(LaneWidth::detect);
     if !LaneWidth::available().contains(&width) {
         return Err(Error::Input {
             file: "--lane-width".into(),
@@ -145,7 +160,7 @@ pub fn bench(o: &BenchOptions) -> Result<()> {
         ratios: Vec::new(),
         gpu_startup: Vec::new(),
     };
-    let text = !o.json;
+    let text = !a.json;
     if text {
         say!(
             "workload: {}; cpu engine on {} threads, f32 in {}; fastest of 3 below 5e7 run-steps",
@@ -154,7 +169,7 @@ pub fn bench(o: &BenchOptions) -> Result<()> {
             report.lane_width
         );
     }
-    for &model in &o.models {
+    for &model in &a.models {
         bench_model(
             &pool,
             &gpus,
@@ -179,8 +194,8 @@ pub fn bench(o: &BenchOptions) -> Result<()> {
             summary: s.summary(),
         });
     }
-    if o.json {
-        super::print_json(&report)?;
+    if a.json {
+        print_json(&report)?;
     }
     Ok(())
 }

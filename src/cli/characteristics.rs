@@ -15,7 +15,7 @@ use hydrogas::plot::{render, write_svg, Axis, Figure, Layer, Panel};
 use hydrogas::study::Study;
 use hydrogas::text::terminal_safe;
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::PathBuf;
 use std::sync::Arc;
 
 /// Columns of the long-format curve table; each curve fills the ones it uses, others are null.
@@ -51,11 +51,27 @@ const RIG_AMPLITUDES_M: [f64; 2] = [0.10, 0.15];
 const RIG_FREQUENCIES_HZ: [f64; 4] = [0.1, 0.2, 0.4, 0.8];
 const VALVE_OPENINGS: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
 
-pub fn characteristics(study_path: &Path, output: &Path, plot: Option<&Path>) -> Result<()> {
+/// What `hydrogas characteristics` is asked.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The study file (TOML; see `studies/`).
+    study: PathBuf,
+    /// Output file of the curves (Arrow IPC, or Parquet for `.parquet`).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also draw the curves to this SVG file.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+pub fn characteristics(a: &Args) -> Result<()> {
+    let (study_path, output) = (a.study.as_path(), a.output.as_path());
     let study = Study::load(study_path)?;
     let mut outputs = Outputs::new(&[study_path]);
     let target = outputs.file(output, "argument `-o`")?;
-    let plot = plot
+    let plot = a
+        .plot
+        .as_deref()
         .map(|p| outputs.file(p, "argument `--plot`"))
         .transpose()?;
     let m = &study.base;

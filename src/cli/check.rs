@@ -2,27 +2,42 @@
 //! `[limits]` by the plan), its memory and an estimate of its time, measured on a bounded
 //! number of run-steps.
 
-use super::thread_pool;
+use super::common::{print_json, thread_pool};
 use hydrogas::engine::cpu::{run_range_until, CpuPrecision, Prepared};
 use hydrogas::engine::Precision;
 use hydrogas::error::Result;
 use hydrogas::study::facts::{axis_summary, facts};
 use hydrogas::study::limits::{bytes_label, cpu_holding, GPU_HOLDING};
 use hydrogas::study::plan::{Axis, DesignState, Plan};
-use std::path::Path;
+use std::path::PathBuf;
 use std::time::Instant;
+
+/// What `hydrogas check` is asked.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The study file (TOML; see `studies/`).
+    study: PathBuf,
+    /// Design points, as `run --points` takes them.
+    #[arg(long)]
+    points: Option<PathBuf>,
+    /// Number type of the CPU engine: f32 (as the GPU computes) or f64.
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    precision: Precision,
+    /// Worker threads (default: all cores; at most four per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print the plan as one JSON object (what the Python package's `check` returns, with
+    /// the warnings and the time estimate).
+    #[arg(long)]
+    json: bool,
+}
 
 /// `hydrogas check`: the plan as text, as JSON (`--json`: [`facts`] with the warnings and the
 /// time estimate), or under `-q` only its warnings on stderr.
-pub fn check(
-    study_path: &Path,
-    points: Option<&Path>,
-    precision: Precision,
-    threads: Option<usize>,
-    json: bool,
-) -> Result<()> {
-    let plan = super::run::plan_with_points(study_path, points)?;
-    let pool = thread_pool(threads)?;
+pub fn check(a: &Args) -> Result<()> {
+    let (study_path, precision, json) = (a.study.as_path(), a.precision, a.json);
+    let plan = super::run::plan_with_points(study_path, a.points.as_deref())?;
+    let pool = thread_pool(a.threads)?;
     let sample_warning = sample_warning(&plan);
     let design_warnings = design_warnings(&plan);
     if json {
@@ -45,7 +60,7 @@ pub fn check(
                 "calibration_run_steps": e.timed,
             }),
         };
-        return super::print_json(&out);
+        return print_json(&out);
     }
     if super::quiet::on() {
         for w in sample_warning.iter().chain(&design_warnings) {

@@ -1,9 +1,20 @@
 //! `hydrogas info`: the GPU adapters wgpu sees and the CPU engine's resources.
 
-use super::thread_pool;
+use super::common::{print_json, thread_pool};
 use hydrogas::engine::gpu::{adapters, pipeline_cache_dir, AdapterSummary, PIPELINE_CACHE_DIR_ENV};
 use hydrogas::engine::lanes::LaneWidth;
 use hydrogas::error::Result;
+
+/// What `hydrogas info` is asked.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Worker threads (default: all cores; at most four per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print the adapters and the CPU engine as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
 
 /// What `info` reports, as `--json` prints it.
 #[derive(serde::Serialize)]
@@ -17,9 +28,9 @@ struct Info {
     cpu_lane_width: &'static str,
 }
 
-pub fn info(threads: Option<usize>, json: bool) -> Result<()> {
+pub fn info(a: &Args) -> Result<()> {
     let gpu_adapters = super::quiet::without_driver_messages(super::quiet::on(), adapters);
-    let pool = thread_pool(threads)?;
+    let pool = thread_pool(a.threads)?;
     let width = LaneWidth::detect();
     let info = Info {
         gpu_adapters,
@@ -28,8 +39,8 @@ pub fn info(threads: Option<usize>, json: bool) -> Result<()> {
         cpu_lanes: width.lanes(),
         cpu_lane_width: width.as_str(),
     };
-    if json {
-        return super::print_json(&info);
+    if a.json {
+        return print_json(&info);
     }
     if info.gpu_adapters.is_empty() {
         say!("gpu adapters: none (the GPU engine needs a Vulkan, Metal or DX12 adapter; lavapipe is one)");

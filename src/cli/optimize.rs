@@ -3,6 +3,7 @@
 //! `front.svg` (two objectives: every evaluated design and the front) and `hypervolume.svg`
 //! (hypervolume against evaluations).
 
+use super::common::{print_table, read_results};
 use super::run::{EngineArgs, Printer};
 use hydrogas::analysis::nsga2::{front_summary, Individual};
 use hydrogas::analysis::pareto::Objective;
@@ -15,21 +16,48 @@ use hydrogas::output::target::Target;
 use hydrogas::plot::{render, write_svg, Axis, Colour, Figure, Layer, Mark, Panel};
 use hydrogas::study::Study;
 use hydrogas::text::terminal_safe;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-pub struct Args<'a> {
-    pub study: &'a Path,
-    pub output: &'a Path,
-    pub minimize: &'a [String],
-    pub maximize: &'a [String],
-    pub constraints: &'a [String],
-    pub robust: Robust,
-    pub population: usize,
-    pub generations: usize,
-    pub reference: Option<Vec<f64>>,
-    pub resume: bool,
-    pub compare: Option<&'a Path>,
-    pub engine: &'a EngineArgs,
+/// What `hydrogas optimize` is asked.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The study file (TOML; see `studies/`).
+    study: PathBuf,
+    /// The optimisation's directory (generations, checkpoint, front, plots).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// A metric to minimise (repeat for each).
+    #[arg(long)]
+    minimize: Vec<String>,
+    /// A metric to maximise (repeat for each).
+    #[arg(long)]
+    maximize: Vec<String>,
+    /// A constraint, e.g. 'sws_used_fraction < 1' (repeat for each; metrics by name, as
+    /// their robust value); a design with a run not ok is infeasible.
+    #[arg(long = "where")]
+    constraints: Vec<String>,
+    /// Each design's objectives: this statistic over its terrain cases and speeds.
+    #[arg(long, value_enum, default_value_t = Robust::Mean)]
+    robust: Robust,
+    /// Designs per generation (even).
+    #[arg(long, default_value_t = 100)]
+    population: usize,
+    /// Generations after the initial population.
+    #[arg(long, default_value_t = 50)]
+    generations: usize,
+    /// Hypervolume reference point, one value per objective in its own units (default: each
+    /// objective's worst over generation 0's feasible designs plus a tenth of its range).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    reference: Option<Vec<f64>>,
+    /// Continue the optimisation in the directory from its last checkpoint.
+    #[arg(long)]
+    resume: bool,
+    /// Results of a design of experiments of the same problem (`hydrogas run` of the study):
+    /// its front's hypervolume against the same reference, beside the optimiser's.
+    #[arg(long)]
+    compare: Option<PathBuf>,
+    #[command(flatten)]
+    pub engine: EngineArgs,
 }
 
 fn hv_label(hv: Option<f64>) -> String {
@@ -37,16 +65,16 @@ fn hv_label(hv: Option<f64>) -> String {
 }
 
 pub fn optimize(a: &Args) -> Result<()> {
-    let objectives: Vec<Objective> = Objective::from_args(a.minimize, a.maximize);
+    let objectives: Vec<Objective> = Objective::from_args(&a.minimize, &a.maximize);
     let problem = Problem {
         objectives: objectives.clone(),
-        constraints: a.constraints.to_vec(),
+        constraints: a.constraints.clone(),
         robust: a.robust,
         population: a.population,
         generations: a.generations,
         reference: a.reference.clone(),
     };
-    let study = Study::load(a.study)?;
+    let study = Study::load(&a.study)?;
     // The runs of a generation report nothing of their own; warnings and stop signals still
     // reach the printer.
     let printer = Printer::new(true)?;
@@ -76,7 +104,7 @@ pub fn optimize(a: &Args) -> Result<()> {
         &study,
         &problem,
         &options,
-        a.output,
+        &a.output,
         a.resume,
         &printer,
         &mut report,
@@ -131,7 +159,7 @@ pub fn optimize(a: &Args) -> Result<()> {
                 .join(", ")
         ))
     );
-    super::print_table(&lines, "  ");
+    print_table(&lines, "  ");
     let points: Vec<(f64, f64)> = outcome
         .history
         .iter()
@@ -187,7 +215,7 @@ pub fn optimize(a: &Args) -> Result<()> {
         );
         write_svg(&Target::File(dir.join("front.svg")), &svg)?;
     }
-    if let Some(doe) = a.compare {
+    if let Some(doe) = &a.compare {
         compare(doe, &problem, &outcome)?;
     }
     if !quiet {
@@ -236,7 +264,7 @@ fn evaluated_points(dir: &Path, generations: usize, x: &str, y: &str) -> Result<
 /// The design of experiments `doe` judged as the optimiser judges its designs, its front's
 /// hypervolume against the optimiser's reference, both printed with their evaluations and time.
 fn compare(doe: &Path, problem: &Problem, outcome: &hydrogas::optimize::Outcome) -> Result<()> {
-    let (table, _) = super::read_results(&[doe.to_path_buf()], &[], |_| true)?;
+    let (table, _) = read_results(&[doe.to_path_buf()], &[], |_| true)?;
     let (_, judged) = judge(&table, problem)?;
     let designs: Vec<Individual> = judged
         .into_iter()
@@ -296,6 +324,6 @@ fn compare(doe: &Path, problem: &Problem, outcome: &hydrogas::optimize::Outcome)
         ],
     ];
     say!("against the design of experiments {}:", doe.display());
-    super::print_table(&lines, "  ");
+    print_table(&lines, "  ");
     Ok(())
 }

@@ -1,30 +1,56 @@
 //! `hydrogas pareto`: ranked fronts over chosen objectives, optionally per group and over
 //! designs aggregated across terrain realisations.
 
+use super::common::{json_number, print_json, print_table, read_results};
 pub use hydrogas::analysis::fronts::Fronts;
 use hydrogas::analysis::fronts::{carried, fronts, Query};
 use hydrogas::analysis::pareto::Objective;
-pub use hydrogas::analysis::summary::Robust;
-use hydrogas::analysis::summary::{json_cell, value};
+use hydrogas::analysis::summary::{json_cell, value, Robust};
 use hydrogas::error::{Error, Result};
 use hydrogas::output::file::ResultFile;
 use hydrogas::output::target::Outputs;
 use hydrogas::plot::write_svg;
 use hydrogas::text::{scientific, terminal_safe};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-pub struct Args<'a> {
-    pub datasets: &'a [PathBuf],
-    pub minimize: &'a [String],
-    pub maximize: &'a [String],
-    pub filter: Option<&'a str>,
-    pub by: Option<&'a str>,
-    pub robust: Option<Robust>,
-    pub reference: Option<&'a [f64]>,
-    pub output: Option<&'a Path>,
-    pub plot: Option<&'a Path>,
-    pub rows: usize,
-    pub json: bool,
+/// What `hydrogas pareto` is asked.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Result files of one study, or directories of them.
+    #[arg(required = true)]
+    datasets: Vec<PathBuf>,
+    /// A column to minimise (repeat for each).
+    #[arg(long)]
+    minimize: Vec<String>,
+    /// A column to maximise (repeat for each).
+    #[arg(long)]
+    maximize: Vec<String>,
+    /// Keep the rows where this holds, e.g. 'status == "ok" and speed_kmh >= 20'.
+    #[arg(long = "where")]
+    filter: Option<String>,
+    /// One front per value of this column.
+    #[arg(long)]
+    by: Option<String>,
+    /// Rank designs by this statistic of each objective over their runs.
+    #[arg(long, value_enum)]
+    robust: Option<Robust>,
+    /// Hypervolume reference point, one value per objective in its own units
+    /// (default: each objective's worst plus a tenth of its range).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    reference: Option<Vec<f64>>,
+    /// Also write every row with its `pareto_rank`, `crowding_distance` and `knee` (Arrow
+    /// IPC, or Parquet for a name ending in `.parquet`).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Also draw the front (two objectives) to this SVG file.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Largest number of front members printed per group.
+    #[arg(long, default_value_t = 20)]
+    rows: usize,
+    /// Print the fronts (what the text shows, at full precision) as one JSON object.
+    #[arg(long)]
+    json: bool,
 }
 
 fn cli(message: String) -> Error {
@@ -34,29 +60,31 @@ fn cli(message: String) -> Error {
     }
 }
 
-pub fn pareto(a: Args) -> Result<()> {
+pub fn pareto(a: &Args) -> Result<()> {
     let query = Query {
-        objectives: Objective::from_args(a.minimize, a.maximize),
-        filter: a.filter.map(str::to_string),
-        by: a.by.map(str::to_string),
+        objectives: Objective::from_args(&a.minimize, &a.maximize),
+        filter: a.filter.clone(),
+        by: a.by.clone(),
         robust: a.robust,
-        reference: a.reference.map(<[f64]>::to_vec),
+        reference: a.reference.clone(),
     };
     if a.plot.is_some() && query.objectives.len() != 2 {
         return Err(cli(
             "argument `--plot`: a front is drawn for two objectives".into(),
         ));
     }
-    let mut outputs = Outputs::new(a.datasets);
+    let mut outputs = Outputs::new(&a.datasets);
     let target = a
         .output
+        .as_deref()
         .map(|o| outputs.file(o, "argument `-o`"))
         .transpose()?;
     let plot = a
         .plot
+        .as_deref()
         .map(|p| outputs.file(p, "argument `--plot`"))
         .transpose()?;
-    let (table, _) = super::read_results(a.datasets, &query.arguments()?, carried)?;
+    let (table, _) = read_results(&a.datasets, &query.arguments()?, carried)?;
     let fronts = fronts(table, &query)?;
     if let Some(target) = &target {
         let out = fronts.ranked()?;
@@ -74,7 +102,7 @@ pub fn pareto(a: Args) -> Result<()> {
             .map(|t| t.path().display().to_string())
             .into();
         out["plot"] = plot.as_ref().map(|t| t.path().display().to_string()).into();
-        return super::print_json(&out);
+        return print_json(&out);
     }
     if super::quiet::on() {
         return Ok(());
@@ -129,7 +157,7 @@ fn fronts_json(f: &Fronts, rows: usize) -> serde_json::Value {
                     json!({
                         "id": json_cell(&f.table, id, i),
                         "objectives": f.objectives.iter().map(|o| json_cell(&f.table, &o.column, i)).collect::<Vec<_>>(),
-                        "crowding_distance": super::json_number(f.analysis.crowding[i]),
+                        "crowding_distance": json_number(f.analysis.crowding[i]),
                         "knee": f.analysis.knee[i],
                     })
                 })
@@ -139,8 +167,8 @@ fn fronts_json(f: &Fronts, rows: usize) -> serde_json::Value {
                 "rows": g.rows,
                 "ranked": g.ranked,
                 "front": g.front,
-                "hypervolume": super::json_number(g.hypervolume),
-                "reference": g.reference.iter().map(|&r| super::json_number(Some(r))).collect::<Vec<_>>(),
+                "hypervolume": json_number(g.hypervolume),
+                "reference": g.reference.iter().map(|&r| json_number(Some(r))).collect::<Vec<_>>(),
                 "knee": g.knee_row.map(|k| json_cell(&f.table, id, k)),
                 "members": shown,
                 "more_on_the_front": front.len().saturating_sub(rows),
@@ -220,7 +248,7 @@ fn print_fronts(f: &Fronts, rows: usize) {
             l.push(if a.knee[i] { "*".into() } else { String::new() });
             lines.push(l);
         }
-        super::print_table(&lines, "  ");
+        print_table(&lines, "  ");
         if front.len() > rows {
             println!("  ... {} more on the front", front.len() - rows);
         }

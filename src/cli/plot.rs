@@ -2,6 +2,7 @@
 //! (the paper's Figs. 8 and 9: rms acceleration and working space against Csky per speed);
 //! `hydrogas plot exposure`: seat spectra over exposure boundaries (its Fig. 10).
 
+use super::common::read_results;
 use hydrogas::analysis::filter::Expr;
 use hydrogas::analysis::summary::cell;
 use hydrogas::error::{Error, Result};
@@ -10,14 +11,82 @@ use hydrogas::plot::figures::{sweep as sweep_figure, Sweep};
 use hydrogas::plot::{render, write_svg, Axis, Figure, Layer, Mark, Panel, GREY};
 use std::path::{Path, PathBuf};
 
-pub fn sweep(
-    datasets: &[PathBuf],
-    x: &str,
-    y: &str,
-    by: Option<&str>,
-    filter: Option<&str>,
-    output: &Path,
-) -> Result<()> {
+/// What `hydrogas plot` is asked: which plot.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(subcommand)]
+    kind: PlotKind,
+}
+
+#[derive(clap::Subcommand, Debug)]
+enum PlotKind {
+    /// A metric against a varied parameter, one curve per value of --by (the mean where several
+    /// rows share an x), e.g. `--x control.csky_ns_per_m --y accel_rms_mps2 --by speed_kmh`.
+    Sweep(SweepArgs),
+    /// The seat's 1/3-octave spectra of chosen runs over the exposure boundaries they were
+    /// judged against (the paper's Fig. 10); needs results of a study with `[exposure] bands`.
+    Exposure(ExposureArgs),
+}
+
+/// What `hydrogas plot sweep` is asked.
+#[derive(clap::Args, Debug)]
+struct SweepArgs {
+    /// Result files of one study, or directories of them.
+    #[arg(required = true)]
+    datasets: Vec<PathBuf>,
+    /// The column along x (a design factor, e.g. `control.csky_ns_per_m`).
+    #[arg(long)]
+    x: String,
+    /// The column along y (a metric).
+    #[arg(long)]
+    y: String,
+    /// One series per value of this column.
+    #[arg(long)]
+    by: Option<String>,
+    /// Keep the rows where this holds, e.g. 'status == "ok" and speed_kmh >= 20'.
+    #[arg(long = "where")]
+    filter: Option<String>,
+    /// Output SVG file.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+/// What `hydrogas plot exposure` is asked.
+#[derive(clap::Args, Debug)]
+struct ExposureArgs {
+    /// Result files of one study, or directories of them.
+    #[arg(required = true)]
+    datasets: Vec<PathBuf>,
+    /// Run ids to draw, comma-separated (or every run --where keeps, at most 11).
+    #[arg(long, value_delimiter = ',')]
+    runs: Vec<u64>,
+    /// Keep the runs where this holds, e.g. 'variant == "passive"'.
+    #[arg(long = "where")]
+    filter: Option<String>,
+    /// A boundary table (CSV or Arrow: frequency_hz, exposure_h, a_rms_mps2) to draw
+    /// instead of the one recorded in the results.
+    #[arg(long)]
+    boundaries: Option<PathBuf>,
+    /// Draw the Wk-weighted band rms instead of the unweighted (the 1985 boundaries are
+    /// for unweighted bands).
+    #[arg(long)]
+    weighted: bool,
+    /// Output SVG file.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+/// `hydrogas plot sweep` or `hydrogas plot exposure`.
+pub fn plot(a: &Args) -> Result<()> {
+    match &a.kind {
+        PlotKind::Sweep(s) => sweep(s),
+        PlotKind::Exposure(e) => exposure(e),
+    }
+}
+
+fn sweep(a: &SweepArgs) -> Result<()> {
+    let (datasets, x, y, output) = (&a.datasets, a.x.as_str(), a.y.as_str(), a.output.as_path());
+    let (by, filter) = (a.by.as_deref(), a.filter.as_deref());
     let cli = |m: String| Error::Input {
         file: "command line".into(),
         message: m,
@@ -35,7 +104,7 @@ pub fn sweep(
             .flat_map(|f| f.columns())
             .map(|c| ("where", c)),
     );
-    let (table, _) = super::read_results(datasets, &needed, |n| n == "status")?;
+    let (table, _) = read_results(datasets, &needed, |n| n == "status")?;
     for (arg, c) in [("x", x), ("y", y)] {
         let t = table.column_by_name(c).map(|a| a.data_type().clone());
         if !t.as_ref().is_some_and(|t| t.is_numeric()) {
@@ -69,19 +138,14 @@ pub const MAX_EXPOSURE_RUNS: usize = 11;
 /// `hydrogas plot exposure`: the seat's 1/3-octave spectra of chosen runs (unweighted, or
 /// `Wk`-weighted with `weighted`) over the exposure boundaries the runs were judged against
 /// (recorded in the results) or those of `boundaries` (the paper's Fig. 10).
-pub fn exposure(
-    datasets: &[PathBuf],
-    runs: &[u64],
-    filter: Option<&str>,
-    boundaries: Option<&Path>,
-    weighted: bool,
-    output: &Path,
-) -> Result<()> {
+fn exposure(a: &ExposureArgs) -> Result<()> {
     use arrow::array::{Array, AsArray};
     use arrow::datatypes::{Float64Type, UInt64Type};
     use hydrogas::metrics::bands::{band_centre_hz, BANDS};
     use hydrogas::metrics::boundaries::BoundaryTable;
     use hydrogas::output::arrow::{BAND_COLUMNS, BOUNDARIES_KEY};
+    let (datasets, runs, filter) = (&a.datasets, &a.runs, a.filter.as_deref());
+    let (boundaries, weighted, output) = (a.boundaries.as_deref(), a.weighted, a.output.as_path());
     let cli = |m: String| Error::Input {
         file: "command line".into(),
         message: m,
@@ -114,7 +178,7 @@ pub fn exposure(
         .flat_map(|f| f.columns())
         .map(|c| ("where", c))
         .collect();
-    let (table, _) = super::read_results(datasets, &asked, |n| needed.iter().any(|c| c == n))?;
+    let (table, _) = read_results(datasets, &asked, |n| needed.iter().any(|c| c == n))?;
     if table.column_by_name(column).is_none() {
         return Err(cli(format!(
             "the results have no `{column}` column: run the study with `[exposure] bands = true`"

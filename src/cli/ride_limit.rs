@@ -1,7 +1,7 @@
 //! `hydrogas ride-limit`: the speed at which each design reaches the absorbed-power limit, or a
 //! day's driving a daily exposure value, on each terrain case.
 
-use super::thread_pool;
+use super::common::thread_pool;
 use arrow::array::{ArrayRef, Float64Array, StringArray, UInt32Array, UInt64Array};
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
@@ -19,22 +19,56 @@ use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use hydrogas::text::terminal_safe;
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
-#[allow(clippy::too_many_arguments)]
-pub fn ride_limit(
-    study_path: &Path,
-    output: &Path,
+/// What `hydrogas ride-limit` is asked.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The study file (TOML; see `studies/`).
+    study: PathBuf,
+    /// The ride-limited speed of every design and terrain case (Arrow IPC, or Parquet for a
+    /// name ending in `.parquet`).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// What the speed reaches: the absorbed-power limit (NRMM), or a daily exposure value
+    /// of Directive 2002/44/EC for a day of --day-h hours (A(8) or VDV, action or limit).
+    #[arg(long, value_enum, default_value_t = Criterion::AbsorbedPower)]
     criterion: Criterion,
+    /// Absorbed-power limit, W (the US Army ride limit is 6 W; absorbed-power only).
+    #[arg(long)]
     limit_w: Option<f64>,
+    /// Hours of driving a day for the exposure criteria (e.g. 4: the speed at which a 4 h
+    /// day reaches the value); 8 when not given.
+    #[arg(long)]
     day_h: Option<f64>,
+    /// How the crossing speed is found: interpolated on the study's speed axis, or by bisection with extra runs.
+    #[arg(long, value_enum, default_value_t = Method::Bisect)]
     method: Method,
+    /// Width of the bisection's final bracket, km/h.
+    #[arg(long, default_value_t = 0.1)]
     tolerance_kmh: f64,
+    /// Number type of the CPU engine: f32 (as the GPU computes) or f64.
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
     precision: Precision,
+    /// Worker threads (default: all cores; at most four per core).
+    #[arg(long)]
     threads: Option<usize>,
-) -> Result<()> {
+}
+
+pub fn ride_limit(a: &Args) -> Result<()> {
+    let (study_path, output) = (a.study.as_path(), a.output.as_path());
+    let &Args {
+        criterion,
+        limit_w,
+        day_h,
+        method,
+        tolerance_kmh,
+        precision,
+        threads,
+        ..
+    } = a;
     let cli = |m: String| Error::Input {
         file: "command line".into(),
         message: m,

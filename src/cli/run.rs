@@ -12,6 +12,19 @@ use hydrogas::study::points::PointsSource;
 use hydrogas::study::Study;
 use std::path::{Path, PathBuf};
 
+/// What `hydrogas run` is asked.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The study file (TOML; see `studies/`).
+    study: PathBuf,
+    /// Design points: a CSV, Parquet or Arrow table of one row per design and one column
+    /// per dotted parameter path (for a study without `[points]` or `[sample]`).
+    #[arg(long)]
+    points: Option<PathBuf>,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
 /// The engine a study runs on and how it reports: the options `run`, `sensitivity` and
 /// `optimize` share.
 #[derive(clap::Args, Debug)]
@@ -132,10 +145,10 @@ impl RunArgs {
     }
 }
 
-/// `hydrogas run`: the study at `study_path`, with the design points of `--points` if given,
-/// run as `args` say ([`run_plan`]).
-pub fn run(study_path: &Path, points: Option<&Path>, args: &RunArgs) -> Result<()> {
-    run_plan(&plan_with_points(study_path, points)?, args).map(|_| ())
+/// `hydrogas run`: the study, with the design points of `--points` if given, run as its
+/// [`RunArgs`] say ([`run_plan`]).
+pub fn run(a: &Args) -> Result<()> {
+    run_plan(&plan_with_points(&a.study, a.points.as_deref())?, &a.run).map(|_| ())
 }
 
 /// The plan of the study at `study_path`, with its design points from the file `points`

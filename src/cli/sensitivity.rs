@@ -4,10 +4,10 @@
 //! indices or Morris measures ([`hydrogas::analysis::sensitivity`]) as an Arrow table, a
 //! printed table and an SVG bar chart.
 
-use super::pareto::Robust;
+use super::common::{print_table, read_results};
 use super::run::{run_plan, RunArgs};
 use hydrogas::analysis::sensitivity::{morris_effects, sobol_indices, Bootstrap, Estimate};
-use hydrogas::analysis::summary::{is_metric, summarize};
+use hydrogas::analysis::summary::{is_metric, summarize, Robust};
 use hydrogas::error::{Error, Result};
 use hydrogas::labels::label;
 use hydrogas::output::file::ResultFile;
@@ -17,22 +17,38 @@ use hydrogas::study::plan::Plan;
 use hydrogas::study::sample::{Method, SampleSpec, Sampler};
 use hydrogas::study::Study;
 use hydrogas::text::terminal_safe;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// Most bootstrap resamples: each is one pass over the design's rows per metric, and its
 /// estimates (2k + k(k − 1)/2 of them) are kept for the percentiles.
 pub const MAX_RESAMPLES: usize = 10_000;
 
-pub struct Args<'a> {
-    pub study: &'a Path,
-    pub run: &'a RunArgs,
-    pub metrics: &'a [String],
-    pub robust: Robust,
-    pub bootstrap: usize,
-    pub confidence: f64,
-    pub indices: &'a Path,
-    pub plot: Option<&'a Path>,
+/// What `hydrogas sensitivity` is asked.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The study file (TOML; see `studies/`).
+    study: PathBuf,
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// A metric to analyse (repeat for each).
+    #[arg(long = "metric", required = true)]
+    metrics: Vec<String>,
+    /// Each design's value: this statistic of the metric over its terrain cases and speeds.
+    #[arg(long, value_enum, default_value_t = Robust::Mean)]
+    robust: Robust,
+    /// Bootstrap resamples for the intervals.
+    #[arg(long, default_value_t = 1000)]
+    bootstrap: usize,
+    /// Confidence level of the intervals.
+    #[arg(long, default_value_t = 0.95)]
+    confidence: f64,
+    /// Output file of the indices (Arrow IPC, or Parquet for `.parquet`).
+    #[arg(long)]
+    indices: PathBuf,
+    /// Also draw the indices as bars with their intervals to this SVG file.
+    #[arg(long)]
+    plot: Option<PathBuf>,
 }
 
 fn cli(message: String) -> Error {
@@ -86,7 +102,7 @@ pub fn sensitivity(a: &Args) -> Result<()> {
             a.confidence
         )));
     }
-    for m in a.metrics {
+    for m in &a.metrics {
         if !is_metric(m) {
             return Err(cli(format!(
                 "argument `--metric`: expected a metric column (accel_rms_mps2, sws_used_fraction, absorbed_power_w …); {}",
@@ -101,12 +117,13 @@ pub fn sensitivity(a: &Args) -> Result<()> {
             "argument `-o`: the indices are computed from the runs, which /dev/null does not keep; expected a result file or a dataset directory".into(),
         ));
     }
-    let plan = Plan::new(Study::load(a.study)?)?;
+    let plan = Plan::new(Study::load(&a.study)?)?;
     let spec = design_spec(&plan)?.clone();
-    let mut outputs = Outputs::new(&[a.study, a.run.output.as_path()]);
-    let indices_target = outputs.file(a.indices, "argument `--indices`")?;
+    let mut outputs = Outputs::new(&[a.study.as_path(), a.run.output.as_path()]);
+    let indices_target = outputs.file(&a.indices, "argument `--indices`")?;
     let plot_target = a
         .plot
+        .as_deref()
         .map(|p| outputs.file(p, "argument `--plot`"))
         .transpose()?;
     // The metrics are checked against the columns the runs will have, before they run.
@@ -117,7 +134,7 @@ pub fn sensitivity(a: &Args) -> Result<()> {
     };
     let schema = hydrogas::output::arrow::schema(&plan, &provenance)?;
     let columns: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
-    for m in a.metrics {
+    for m in &a.metrics {
         if !columns.contains(&m.as_str()) {
             return Err(cli(format!(
                 "argument `--metric`: {}",
@@ -125,11 +142,11 @@ pub fn sensitivity(a: &Args) -> Result<()> {
             )));
         }
     }
-    let summary = run_plan(&plan, a.run)?;
+    let summary = run_plan(&plan, &a.run)?;
     let keep = |c: &str| {
         ["run_id", "design_id", "status"].contains(&c) || a.metrics.iter().any(|m| m == c)
     };
-    let (table, _) = super::read_results(std::slice::from_ref(&summary.output), &[], keep)?;
+    let (table, _) = read_results(std::slice::from_ref(&summary.output), &[], keep)?;
     if table.num_rows() as u64 != plan.runs() {
         eprintln!(
             "{} of the design's {} runs are in {}; the indices need them all: run the other shards, then `hydrogas sensitivity` again with `--resume`",
@@ -148,7 +165,7 @@ pub fn sensitivity(a: &Args) -> Result<()> {
         seed: hydrogas::terrain::realisation_seed(plan.study.info.seed, u64::MAX),
     };
     let mut rows = Vec::new();
-    for m in a.metrics {
+    for m in &a.metrics {
         let y = design_values(&by_design, m, a.robust, sampler.count())?;
         let factor = |i: usize| spec.factors[i].path.clone();
         let row = |index, i: usize, estimate, used, left_out| IndexRow {
@@ -360,7 +377,7 @@ fn estimate_cell(e: &Estimate) -> String {
 
 fn print_indices(rows: &[IndexRow], spec: &SampleSpec, a: &Args) {
     let (key, columns) = shown(spec);
-    for m in a.metrics {
+    for m in &a.metrics {
         let order = ranked(rows, m, key);
         let Some(first) = order.first() else { continue };
         say!(
@@ -404,7 +421,7 @@ fn print_indices(rows: &[IndexRow], spec: &SampleSpec, a: &Args) {
                 String::new(),
             ]);
         }
-        super::print_table(&lines, "  ");
+        print_table(&lines, "  ");
     }
 }
 
@@ -432,7 +449,7 @@ fn chart(rows: &[IndexRow], spec: &SampleSpec, a: &Args, study: &str) -> Result<
     let mut titles = Vec::new();
     let mut labels = Vec::new();
     let mut series = Vec::new();
-    for m in a.metrics {
+    for m in &a.metrics {
         let order = ranked(rows, m, key);
         titles.push(format!(
             "{} ({} over the realisations)",

@@ -1,5 +1,6 @@
 //! `hydrogas summarize`: robustness statistics of every metric over terrain realisations.
 
+use super::common::{print_json, print_table, read_results};
 use hydrogas::analysis::summary::{
     cell, is_factor, json_cell, summarize as summary_table, STATISTICS,
 };
@@ -7,16 +8,35 @@ use hydrogas::error::{Error, Result};
 use hydrogas::output::file::ResultFile;
 use hydrogas::output::target::Outputs;
 use hydrogas::text::terminal_safe;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// What `summarize` is asked.
-pub struct Args<'a> {
-    pub datasets: &'a [PathBuf],
-    pub by: &'a [String],
-    pub output: Option<&'a Path>,
-    pub metrics: &'a [String],
-    pub rows: usize,
-    pub json: bool,
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Result files of one study.
+    #[arg(required = true)]
+    datasets: Vec<PathBuf>,
+    /// Columns to group by, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "design_id")]
+    by: Vec<String>,
+    /// Output file of every group and every metric's statistics (Arrow IPC, or Parquet for
+    /// `.parquet`).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Metrics shown in the printed table, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "accel_rms_mps2,sws_range_m"
+    )]
+    metrics: Vec<String>,
+    /// Largest number of groups printed.
+    #[arg(long, default_value_t = 40)]
+    rows: usize,
+    /// Print the groups shown (keys, design factors, runs, the chosen metrics' statistics
+    /// at full precision) as one JSON object.
+    #[arg(long)]
+    json: bool,
 }
 
 /// `hydrogas summarize`: the summary table to `-o` when given, and its first `rows` groups
@@ -25,19 +45,20 @@ pub struct Args<'a> {
 pub fn summarize(a: &Args) -> Result<()> {
     let target = a
         .output
-        .map(|o| Outputs::new(a.datasets).file(o, "argument `-o`"))
+        .as_deref()
+        .map(|o| Outputs::new(&a.datasets).file(o, "argument `-o`"))
         .transpose()?;
     // Files or dataset directories, every column (the statistics cover all metrics).
     let asked: Vec<(&str, String)> = a.by.iter().map(|b| ("by", b.clone())).collect();
-    let (table, _) = super::read_results(a.datasets, &asked, |_| true)?;
-    let summary = summary_table(&table, a.by)?;
+    let (table, _) = read_results(&a.datasets, &asked, |_| true)?;
+    let summary = summary_table(&table, &a.by)?;
     let schema = summary.schema();
     let metrics: Vec<&str> = schema
         .fields()
         .iter()
         .filter_map(|f| f.name().strip_suffix("_mean"))
         .collect();
-    for m in a.metrics {
+    for m in &a.metrics {
         if !metrics.contains(&m.as_str()) {
             let hint = hydrogas::text::hint(m, metrics.iter().copied());
             return Err(Error::Input {
@@ -89,7 +110,7 @@ pub fn summarize(a: &Args) -> Result<()> {
                     })
                     .collect();
                 json!({
-                    "key": cells(a.by, i),
+                    "key": cells(&a.by, i),
                     "factors": cells(&factors, i),
                     "runs": json_cell(&summary, "runs", i),
                     "runs_ok": json_cell(&summary, "runs_ok", i),
@@ -97,7 +118,7 @@ pub fn summarize(a: &Args) -> Result<()> {
                 })
             })
             .collect();
-        return super::print_json(&json!({
+        return print_json(&json!({
             "by": a.by,
             "rows": table.num_rows(),
             "groups_total": summary.num_rows(),
@@ -114,7 +135,7 @@ pub fn summarize(a: &Args) -> Result<()> {
     let mut header: Vec<String> = a.by.to_vec();
     header.extend(factors.iter().cloned());
     header.push("ok/runs".into());
-    for m in a.metrics {
+    for m in &a.metrics {
         header.extend(STATISTICS.iter().map(|s| format!("{m}_{s}")));
     }
     let mut lines = vec![header];
@@ -129,7 +150,7 @@ pub fn summarize(a: &Args) -> Result<()> {
             cell(col("runs_ok"), i),
             cell(col("runs"), i)
         ));
-        for m in a.metrics {
+        for m in &a.metrics {
             for s in STATISTICS {
                 let c = col(&format!("{m}_{s}"));
                 line.push(if c.is_null(i) {
@@ -145,12 +166,13 @@ pub fn summarize(a: &Args) -> Result<()> {
         }
         lines.push(line);
     }
-    super::print_table(&lines, "");
+    print_table(&lines, "");
     if summary.num_rows() > a.rows {
         println!(
             "... {} more groups{}",
             summary.num_rows() - a.rows,
             a.output
+                .as_ref()
                 .map_or(String::new(), |o| format!(", all in {}", o.display()))
         );
     }

@@ -14,19 +14,34 @@ use hydrogas::terrain::detrended_rms_m;
 use hydrogas::terrain::psd::welch_psd_m3;
 use hydrogas::text::terminal_safe;
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::PathBuf;
 use std::sync::Arc;
 
-pub fn terrain(
-    study_path: &Path,
-    terrain_id: u64,
-    output: &Path,
-    plot: Option<&Path>,
-) -> Result<()> {
+/// What `hydrogas terrain` is asked.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The study file (TOML; see `studies/`).
+    study: PathBuf,
+    /// The terrain case (the output's `terrain_id`).
+    #[arg(long)]
+    terrain: u64,
+    /// The profile: x_m, z_m and z_bridged_m (Arrow IPC, or Parquet for a name ending in
+    /// `.parquet`).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also draw the profile to this SVG file.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+pub fn terrain(a: &Args) -> Result<()> {
+    let (study_path, terrain_id, output) = (a.study.as_path(), a.terrain, a.output.as_path());
     let plan = Plan::new(Study::load(study_path)?)?;
     let mut outputs = Outputs::of_plan(&plan);
     let target = outputs.file(output, "argument `-o`")?;
-    let plot = plot
+    let plot = a
+        .plot
+        .as_deref()
         .map(|p| outputs.file(p, "argument `--plot`"))
         .transpose()?;
     let n = plan.terrains.len() as u64;

@@ -6,20 +6,39 @@ use hydrogas::error::Result;
 use hydrogas::output::file::ResultFile;
 use hydrogas::output::target::Outputs;
 use hydrogas::plot::{render, write_svg, Axis, Figure, Layer, Panel};
-use std::path::Path;
+use std::path::PathBuf;
 
-pub fn trace(
-    study_path: &Path,
-    points: Option<&Path>,
-    run_id: u64,
+/// What `hydrogas trace` is asked.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The study file (TOML; see `studies/`).
+    study: PathBuf,
+    /// Design points, as `run --points` takes them (the run's design is one of their rows).
+    #[arg(long)]
+    points: Option<PathBuf>,
+    /// The run (the output's `run_id`).
+    #[arg(long)]
+    run: u64,
+    /// Keep every N-th step.
+    #[arg(long, default_value_t = 1)]
     every: u32,
-    output: &Path,
-    plot: Option<&Path>,
-) -> Result<()> {
-    let plan = super::run::plan_with_points(study_path, points)?;
+    /// The time histories, one row per kept step (Arrow IPC, or Parquet for a name ending in
+    /// `.parquet`).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also draw the histories to this SVG file.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+pub fn trace(a: &Args) -> Result<()> {
+    let (run_id, every, output) = (a.run, a.every, a.output.as_path());
+    let plan = super::run::plan_with_points(&a.study, a.points.as_deref())?;
     let mut outputs = Outputs::of_plan(&plan);
     let target = outputs.file(output, "argument `-o`")?;
-    let plot = plot
+    let plot = a
+        .plot
+        .as_deref()
         .map(|p| outputs.file(p, "argument `--plot`"))
         .transpose()?;
     let tr = hydrogas::trace::trace(&plan, run_id, every)?;
