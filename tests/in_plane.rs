@@ -2,7 +2,9 @@
 //! wheelbase delay, and the quarter-car it must reduce to.
 
 use hydrogas::model::in_plane::*;
-use hydrogas::model::quarter_car::{simulate_quarter_car, QuarterCarParams, Road, RunEnd};
+use hydrogas::model::quarter_car::{simulate_quarter_car, QuarterCarParams};
+use hydrogas::model::road::Road;
+use hydrogas::model::vehicle::RunEnd;
 use hydrogas::study::spec::{DamperKind, Law, Model, Terrain, MAX_STATIONS};
 use std::f64::consts::PI;
 

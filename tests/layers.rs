@@ -232,9 +232,15 @@ fn is_ident(ch: char) -> bool {
 /// Expands a `use` tree (`a::{b, c::{d, e as f}}`) into its paths (`a::b`, `a::c::d`,
 /// `a::c::e`).
 fn expand_use(tree: &str) -> Vec<String> {
-    let tree: String = tree.chars().filter(|c| !c.is_whitespace()).collect();
+    // Words joined by one space (`e as f`), none around `::`, braces and commas.
+    let mut tree = tree.split_whitespace().collect::<Vec<_>>().join(" ");
+    for punct in ["::", "{", "}", ","] {
+        tree = tree
+            .replace(&format!(" {punct}"), punct)
+            .replace(&format!("{punct} "), punct);
+    }
     let Some(open) = tree.find('{') else {
-        return vec![tree.split("as").next().unwrap_or(&tree).to_string()];
+        return vec![tree.split(" as ").next().unwrap_or(&tree).to_string()];
     };
     let prefix = &tree[..open];
     let inner = &tree[open + 1..tree.rfind('}').unwrap_or(tree.len())];
@@ -704,7 +710,7 @@ fn every_file_imports_only_from_its_layer_or_below_and_no_files_import_in_a_circ
 #[test]
 fn imports_are_read_from_use_trees_and_paths_and_not_from_comments_or_strings() {
     let code = code_only(
-        "use crate::a::{b, c::{d, e as f}};\n// use crate::x::y;\nlet s = \"crate::z::w\";\nlet c = '\"'; let l: &'static str = r#\"crate::q::r\"#;\nfn g() { super::h::i(); }\nmod tests { use super::*; }\n",
+        "use crate::a::{b, c::{d, e as f}};\nuse crate::dataset::sha;\n// use crate::x::y;\nlet s = \"crate::z::w\";\nlet c = '\"'; let l: &'static str = r#\"crate::q::r\"#;\nfn g() { super::h::i(); }\nmod tests { use super::*; }\n",
     );
     let written = written_paths("m/n.rs", &code);
     let paths: Vec<(String, String)> = written
@@ -715,6 +721,7 @@ fn imports_are_read_from_use_trees_and_paths_and_not_from_comments_or_strings() 
         ("crate::a::b", "m::n"),
         ("crate::a::c::d", "m::n"),
         ("crate::a::c::e", "m::n"),
+        ("crate::dataset::sha", "m::n"),
         ("super::h::i", "m::n"),
         ("super::*", "m::n::tests"),
     ] {
