@@ -1,10 +1,12 @@
 //! The quarter-car against analytic results: static balance, the linear transmissibility,
 //! RK4's convergence order, energy conservation, and `no_equilibrium`.
 
-use hydrogas::model::hsu::{gas_pressure_pa, kinematics, spring_force_n, static_travel_m, HsuParams};
+use hydrogas::model::hsu::{
+    gas_pressure_pa, kinematics, spring_force_n, static_travel_m, HsuParams,
+};
+use hydrogas::model::quarter_car::*;
 use hydrogas::model::road::Road;
 use hydrogas::model::vehicle::RunEnd;
-use hydrogas::model::quarter_car::*;
 use hydrogas::study::spec::{DamperKind, Model, SpringKind, Terrain, G_MPS2};
 use std::f64::consts::PI;
 
