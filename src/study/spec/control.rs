@@ -1,5 +1,6 @@
 //! `[control]`: the semi-active law, the actuator and the PID valve (DESIGN §3.2).
 
+use super::range::Checker;
 use serde::{Deserialize, Serialize};
 
 /// Semi-active control law (DESIGN §3.2).
@@ -96,5 +97,49 @@ impl Default for Pid {
             valve_time_constant_s: 0.01,
             force_ref_n: 10_000.0,
         }
+    }
+}
+
+impl Control {
+    /// Checks the law's gains and the PID valve against their physical ranges (in the order [`Model::validate`](super::Model::validate) reports
+    /// them).
+    pub(super) fn check(&self, c: &mut Checker) {
+        let k = self;
+        c.unit_interval("control.u_passive", k.u_passive);
+        c.non_negative("control.csky_ns_per_m", k.csky_ns_per_m, "damping in N s/m");
+        c.non_negative(
+            "control.cground_ns_per_m",
+            k.cground_ns_per_m,
+            "damping in N s/m",
+        );
+        c.unit_interval("control.hybrid_alpha", k.hybrid_alpha);
+        c.non_negative(
+            "control.c_min_ns_per_m",
+            k.c_min_ns_per_m,
+            "damping in N s/m",
+        );
+        c.check(
+            "control.c_max_ns_per_m",
+            k.c_max_ns_per_m,
+            k.c_max_ns_per_m >= k.c_min_ns_per_m,
+            "a damping at least c_min_ns_per_m",
+        );
+        c.non_negative(
+            "control.sh_add_crossover_rad_per_s",
+            k.sh_add_crossover_rad_per_s,
+            "frequency in rad/s",
+        );
+        let p = &k.pid;
+        c.non_negative("control.pid.kp", p.kp, "gain");
+        c.non_negative("control.pid.ki", p.ki, "gain in 1/s");
+        c.non_negative("control.pid.kd", p.kd, "gain in s");
+        c.unit_interval("control.pid.u_ff", p.u_ff);
+        c.positive("control.pid.sample_rate_hz", p.sample_rate_hz, "rate in Hz");
+        c.positive(
+            "control.pid.valve_time_constant_s",
+            p.valve_time_constant_s,
+            "time in s",
+        );
+        c.positive("control.pid.force_ref_n", p.force_ref_n, "force in N");
     }
 }

@@ -1,6 +1,7 @@
 //! `[suspension]`: the hydro-gas unit's kinematics, gas spring, damper network, stops and
 //! friction (DESIGN §3.1), with the defaults of the 57 t reference vehicle.
 
+use super::range::Checker;
 use serde::{Deserialize, Serialize};
 
 /// Spring model of the unit: the hydro-gas unit, or a linear spring (a test configuration).
@@ -179,5 +180,175 @@ impl Default for Friction {
             seal_force_n: 0.0,
             velocity_scale_mps: 0.01,
         }
+    }
+}
+
+impl Suspension {
+    /// Checks the unit's geometry, gas spring, damper, stops and friction against their physical ranges (in the order [`Model::validate`](super::Model::validate) reports
+    /// them).
+    pub(super) fn check(&self, c: &mut Checker) {
+        let u = self;
+        c.positive("suspension.arm_length_m", u.arm_length_m, "length in m");
+        c.check(
+            "suspension.arm_angle_rebound_rad",
+            u.arm_angle_rebound_rad,
+            u.arm_angle_rebound_rad > -1.5 && u.arm_angle_rebound_rad < u.arm_angle_bump_rad,
+            "an angle in (−1.5, arm_angle_bump_rad) rad",
+        );
+        c.check(
+            "suspension.arm_angle_bump_rad",
+            u.arm_angle_bump_rad,
+            u.arm_angle_bump_rad < 1.5,
+            "an angle below 1.5 rad",
+        );
+        c.positive("suspension.crank_radius_m", u.crank_radius_m, "length in m");
+        c.check(
+            "suspension.rod_length_m",
+            u.rod_length_m,
+            u.rod_length_m > u.crank_radius_m + u.piston_offset_m.abs(),
+            "a length above crank_radius_m + |piston_offset_m| (the rod must reach)",
+        );
+        c.check(
+            "suspension.crank_phase_rad",
+            u.crank_phase_rad,
+            true,
+            "an angle in rad",
+        );
+        c.check(
+            "suspension.piston_offset_m",
+            u.piston_offset_m,
+            true,
+            "a length in m",
+        );
+        c.positive("suspension.piston_area_m2", u.piston_area_m2, "area in m²");
+        c.check(
+            "suspension.precharge_pa",
+            u.precharge_pa,
+            u.precharge_pa > u.ambient_pressure_pa,
+            "an absolute pressure above ambient_pressure_pa",
+        );
+        c.positive("suspension.gas_volume_m3", u.gas_volume_m3, "volume in m³");
+        c.check(
+            "suspension.polytropic_index",
+            u.polytropic_index,
+            (1.0..=1.67).contains(&u.polytropic_index),
+            "an index in [1, 1.67] (isothermal to monatomic adiabatic)",
+        );
+        c.non_negative(
+            "suspension.ambient_pressure_pa",
+            u.ambient_pressure_pa,
+            "pressure in Pa",
+        );
+        c.positive(
+            "suspension.linear_stiffness_n_per_m",
+            u.linear_stiffness_n_per_m,
+            "stiffness in N/m",
+        );
+        let d = &u.damper;
+        c.non_negative(
+            "suspension.damper.linear_ns_per_m",
+            d.linear_ns_per_m,
+            "damping in N s/m",
+        );
+        c.check(
+            "suspension.damper.discharge_coefficient",
+            d.discharge_coefficient,
+            d.discharge_coefficient > 0.0 && d.discharge_coefficient <= 1.0,
+            "a coefficient in (0, 1]",
+        );
+        c.positive(
+            "suspension.damper.fluid_density_kg_per_m3",
+            d.fluid_density_kg_per_m3,
+            "density in kg/m³",
+        );
+        c.non_negative(
+            "suspension.damper.bleed_area_m2",
+            d.bleed_area_m2,
+            "area in m²",
+        );
+        c.non_negative(
+            "suspension.damper.bump_area_m2",
+            d.bump_area_m2,
+            "area in m²",
+        );
+        c.non_negative(
+            "suspension.damper.rebound_area_m2",
+            d.rebound_area_m2,
+            "area in m²",
+        );
+        c.non_negative(
+            "suspension.damper.valve_area_min_m2",
+            d.valve_area_min_m2,
+            "area in m²",
+        );
+        c.check(
+            "suspension.damper.valve_area_max_m2",
+            d.valve_area_max_m2,
+            d.valve_area_max_m2 > d.valve_area_min_m2,
+            "an area above valve_area_min_m2",
+        );
+        c.check(
+            "suspension.damper.bleed_area_m2",
+            d.bleed_area_m2,
+            d.bleed_area_m2 + d.valve_area_min_m2 > 0.0,
+            "bleed_area_m2 + valve_area_min_m2 > 0 (the damper must pass some flow)",
+        );
+        c.positive(
+            "suspension.damper.port_area_m2",
+            d.port_area_m2,
+            "area in m²",
+        );
+        c.positive(
+            "suspension.damper.relief_crack_pa",
+            d.relief_crack_pa,
+            "pressure in Pa",
+        );
+        c.check(
+            "suspension.damper.relief_full_pa",
+            d.relief_full_pa,
+            d.relief_full_pa > d.relief_crack_pa,
+            "a pressure above relief_crack_pa",
+        );
+        c.non_negative(
+            "suspension.damper.relief_area_m2",
+            d.relief_area_m2,
+            "area in m²",
+        );
+        let st = &u.stops;
+        c.positive(
+            "suspension.stops.bump_stiffness_n_per_m",
+            st.bump_stiffness_n_per_m,
+            "stiffness in N/m",
+        );
+        c.non_negative(
+            "suspension.stops.bump_cubic_n_per_m3",
+            st.bump_cubic_n_per_m3,
+            "coefficient in N/m³",
+        );
+        c.positive(
+            "suspension.stops.rebound_stiffness_n_per_m",
+            st.rebound_stiffness_n_per_m,
+            "stiffness in N/m",
+        );
+        c.non_negative(
+            "suspension.stops.rebound_cubic_n_per_m3",
+            st.rebound_cubic_n_per_m3,
+            "coefficient in N/m³",
+        );
+        c.non_negative(
+            "suspension.stops.damping_ns_per_m",
+            st.damping_ns_per_m,
+            "damping in N s/m",
+        );
+        c.non_negative(
+            "suspension.friction.seal_force_n",
+            u.friction.seal_force_n,
+            "force in N",
+        );
+        c.positive(
+            "suspension.friction.velocity_scale_mps",
+            u.friction.velocity_scale_mps,
+            "velocity in m/s",
+        );
     }
 }
