@@ -1,5 +1,5 @@
 // What the entry points share: a run's description and the dispatch's chunk (twins of
-// `RunSpec` and `Chunk` in src/engine/gpu.rs).
+// `RunSpec` and `Chunk` in src/engine/gpu/runs.rs).
 
 struct RunSpec {
     design: u32,

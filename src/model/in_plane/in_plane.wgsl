@@ -1,4 +1,4 @@
-// The in-plane tracked vehicle: twin of src/model/in_plane/mod.rs. Arrays hold up to MAX_STATIONS
+// The in-plane tracked vehicle: twin of the Rust in src/model/in_plane/. Arrays hold up to MAX_STATIONS
 // stations; functions copy value arrays into `var`s where they index them at run time.
 
 const MAX_STATIONS: u32 = 8u;
