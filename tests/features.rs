@@ -13,21 +13,14 @@ use std::time::{Duration, Instant};
 fn features(args: &[&str]) -> BTreeMap<String, BTreeSet<String>> {
     let mut child = Command::new(env!("CARGO"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args([
-            "tree",
-            "--offline",
-            "--locked",
-            "--prefix",
-            "none",
-            "-f",
-            "{p} {f}",
-        ])
+        .args(["tree", "--locked", "--prefix", "none", "-f", "{p} {f}"])
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("cargo runs");
-    // `cargo tree` reads the lock file and the local registry only; it never waits long.
+    // `cargo tree` resolves from the lock file; on a fresh machine it downloads the manifests of
+    // the crates no build has fetched yet (pyo3's before the wheel is built) from the registry.
     let start = Instant::now();
     while child.try_wait().expect("cargo tree").is_none() {
         if start.elapsed() > Duration::from_secs(120) {
