@@ -1,10 +1,12 @@
 //! [`Plan::new`]: a study resolved into its plan — every design and terrain case resolved,
 //! validated and linearised by its model, measured profiles read once, sizes checked first.
 
-use super::axes::*;
-use super::paths::*;
-use super::runs::*;
-use super::size::*;
+use super::axes::{axis_values, digits, given_axes, sampled_axes, variant_columns};
+use super::paths::{axis_key, flatten, resolve, STUDY_KEYS};
+use super::runs::{
+    design_bytes, Axis, AxisKind, Boundaries, Design, DesignState, Plan, TerrainCase,
+};
+use super::size::{check_memory, largest, product, size_runs, size_terrains};
 use crate::error::{Error, Result};
 use crate::metrics::boundaries::BoundaryTable;
 use crate::model::characteristics::Linearised;
