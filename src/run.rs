@@ -243,13 +243,12 @@ pub fn run_study<O: Observer>(
         options.format,
     )?;
     let start = Instant::now();
-    let todo = match split {
-        None => plan.runs(),
-        Some(d) => d.runs(plan.runs()).count() as u64,
-    };
-    let todo_run_steps: u64 = match split {
-        None => plan.size.run_steps,
-        Some(d) => d.runs(plan.runs()).map(|i| plan.run_steps(i) as u64).sum(),
+    // This process's runs and their run-steps: the study's, or its shard's (one pass).
+    let (todo, todo_run_steps) = match split {
+        None => (plan.runs(), plan.size.run_steps),
+        Some(d) => d
+            .runs(plan.runs())
+            .fold((0, 0), |(n, s), i| (n + 1, s + plan.run_steps(i) as u64)),
     };
     let progress = Ticker::new(todo, todo_run_steps, options.progress_every_s, observer);
     let out = Output {
@@ -853,13 +852,9 @@ fn write_dataset<R: CpuPrecision>(
                     runs.map(|i| plan.run_steps(i) as u64).sum(),
                 );
             }
-            Part::Write {
-                index,
-                runs,
-                target,
-            } => {
+            Part::Write { runs, target } => {
                 job.write_range(Some(&target), runs, counts)?;
-                shard.written(index)?;
+                shard.written(i)?;
             }
         }
     }

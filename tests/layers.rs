@@ -93,17 +93,21 @@ fn source_files() -> Vec<String> {
     out
 }
 
+/// Whether a place of the table (`model/` a folder, `run.rs` a file) claims `file`.
+fn claims(place: &str, file: &str) -> bool {
+    if place.ends_with('/') {
+        file.starts_with(place)
+    } else {
+        file == place
+    }
+}
+
 /// The layer of `file`: the most specific place of the table that claims it.
 fn layer_of(layers: &[Layer], file: &str) -> Option<usize> {
     let mut best: Option<(usize, usize)> = None;
     for (i, l) in layers.iter().enumerate() {
         for p in &l.places {
-            let claims = if p.ends_with('/') {
-                file.starts_with(p.as_str())
-            } else {
-                file == p
-            };
-            if claims && best.is_none_or(|(len, _)| p.len() > len) {
+            if claims(p, file) && best.is_none_or(|(len, _)| p.len() > len) {
                 best = Some((p.len(), i));
             }
         }
@@ -346,6 +350,13 @@ fn written_paths(file: &str, code: &str) -> Vec<Written> {
         k += 1;
     }
     let module = |at: usize| modules[module_at[at]].clone();
+    // What a path of this crate starts with (a child module's name, for paths relative to it);
+    // other paths (`std::`, `serde::`) are not read.
+    let heads: BTreeSet<&str> = ["crate", "super", "self", "hydrogas"]
+        .into_iter()
+        .chain(children.iter().map(String::as_str))
+        .collect();
+
     let mut out = Vec::new();
     // `use` trees.
     let mut from = 0;
@@ -361,6 +372,9 @@ fn written_paths(file: &str, code: &str) -> Vec<Written> {
         };
         let tree = &code[at + 4..at + end];
         for p in expand_use(tree) {
+            if !heads.contains(p.split("::").next().unwrap_or_default()) {
+                continue;
+            }
             out.push(Written {
                 path: p.split("::").map(str::to_string).collect(),
                 module: module(at),
@@ -368,10 +382,6 @@ fn written_paths(file: &str, code: &str) -> Vec<Written> {
         }
     }
     // Paths in code.
-    let heads: BTreeSet<&str> = ["crate", "super", "self", "hydrogas"]
-        .into_iter()
-        .chain(children.iter().map(String::as_str))
-        .collect();
     let mut k = 0;
     while k < chars.len() {
         let (at, ch) = chars[k];
@@ -442,7 +452,6 @@ fn imports(files: &[String]) -> BTreeMap<String, BTreeMap<String, BTreeSet<Strin
     let mut out: BTreeMap<String, BTreeMap<String, BTreeSet<String>>> = BTreeMap::new();
     for f in files {
         let code = &codes[f];
-        let children = children_of(code);
         for w in written_paths(f, code) {
             let mut segs = w.path.clone();
             let (mut full, crate_modules) = match segs[0].as_str() {
@@ -487,7 +496,8 @@ fn imports(files: &[String]) -> BTreeMap<String, BTreeMap<String, BTreeSet<Strin
                         },
                     )
                 }
-                first if children.contains(first) && w.module == module_of(f) => (
+                // A child module's path (the only other heads `written_paths` keeps).
+                _ if w.module == module_of(f) => (
                     w.module.clone(),
                     if in_binary(f) {
                         &bin_modules
@@ -619,13 +629,7 @@ fn faults(h: &House) -> Vec<String> {
     }
     for l in &h.layers {
         for p in &l.places {
-            if !h.files.iter().any(|f| {
-                if p.ends_with('/') {
-                    f.starts_with(p.as_str())
-                } else {
-                    f == p
-                }
-            }) {
+            if !h.files.iter().any(|f| claims(p, f)) {
                 out.push(format!(
                     "the README's layer `{}` names src/{p}, which holds no source file",
                     l.name

@@ -132,11 +132,7 @@ pub enum Part {
     /// Whole (a resume found its bytes as the manifest records them): these runs are done.
     Kept(Range<u64>),
     /// To be written to `target` with these runs, then handed to [`Shard::written`].
-    Write {
-        index: u64,
-        runs: Range<u64>,
-        target: Target,
-    },
+    Write { runs: Range<u64>, target: Target },
 }
 
 /// This process's claim on one shard of a dataset directory: its manifest, and the shard's lock
@@ -196,7 +192,6 @@ impl Shard {
             write_manifest(&self.manifest_path, m)?;
         }
         Ok(Part::Write {
-            index: i,
             runs,
             target: Target::File(part_path(&self.dir, i, m.identity.format)),
         })
