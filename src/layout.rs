@@ -3,7 +3,7 @@
 //! offsets, types; `tests/shaders.rs` reads every WGSL struct through naga and compares) and,
 //! for parameter structs, the lane gather of the CPU engine ([`Gather`]).
 
-use crate::real::F32xN;
+use crate::real::Lanes;
 
 /// A member's type as WGSL sees it.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -60,8 +60,8 @@ pub fn wgsl_type_of<T: WgslTyped>(_: *const T) -> WgslType {
     T::wgsl_type()
 }
 
-/// N designs' f32 parameters gathered into one lane group's: every f32 becomes an
-/// [`F32xN`] lane by lane; every u32 is a discrete setting (law, spring kind, station count)
+/// N designs' parameters (f32 or f64) gathered into one lane group's: every number becomes a
+/// [`Lanes`] lane by lane; every u32 is a discrete setting (law, spring kind, station count)
 /// the lanes must share.
 pub trait Gather<const N: usize>: Sized {
     type Lanes;
@@ -71,14 +71,21 @@ pub trait Gather<const N: usize>: Sized {
     fn settings(&self, out: &mut Vec<u32>);
 }
 
-impl<const N: usize> Gather<N> for f32 {
-    type Lanes = F32xN<N>;
-    #[inline(always)]
-    fn gather(p: [&f32; N]) -> Option<F32xN<N>> {
-        Some(F32xN(p.map(|v| *v)))
-    }
-    fn settings(&self, _: &mut Vec<u32>) {}
+macro_rules! gather_number {
+    ($t:ty) => {
+        impl<const N: usize> Gather<N> for $t {
+            type Lanes = Lanes<$t, N>;
+            #[inline(always)]
+            fn gather(p: [&$t; N]) -> Option<Lanes<$t, N>> {
+                Some(Lanes(p.map(|v| *v)))
+            }
+            fn settings(&self, _: &mut Vec<u32>) {}
+        }
+    };
 }
+
+gather_number!(f32);
+gather_number!(f64);
 
 impl<const N: usize> Gather<N> for u32 {
     type Lanes = u32;
@@ -105,8 +112,8 @@ impl<T: Gather<N>, const N: usize, const K: usize> Gather<N> for [T; K] {
 
 /// Declares a struct the shaders share (for one generic over the number type, its f32
 /// instance): writes the struct as given and implements [`Shared`] (and [`WgslTyped`]) from the
-/// same field list; `gather` after the struct also implements [`Gather`] (for parameters, whose
-/// u32 members are settings every lane shares).
+/// same field list; `gather` after the struct also implements [`Gather`] for its f32 and f64
+/// instances (for parameters, whose u32 members are settings every lane shares).
 #[macro_export]
 macro_rules! shared_struct {
     (
@@ -121,8 +128,12 @@ macro_rules! shared_struct {
             $vis struct $name<$r $(: $bound)?> { $( $(#[$fmeta])* $fvis $field: $ty ),* }
         }
 
-        impl<const N: usize> $crate::layout::Gather<N> for $name<f32> {
-            type Lanes = $name<$crate::real::F32xN<N>>;
+        $crate::shared_struct!(@gather $name<f32> { $($field),* });
+        $crate::shared_struct!(@gather $name<f64> { $($field),* });
+    };
+    (@gather $name:ident<$s:ty> { $($field:ident),* }) => {
+        impl<const N: usize> $crate::layout::Gather<N> for $name<$s> {
+            type Lanes = $name<$crate::real::Lanes<$s, N>>;
             #[inline(always)]
             fn gather(p: [&Self; N]) -> Option<Self::Lanes> {
                 Some($name {

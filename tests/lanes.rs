@@ -1,8 +1,8 @@
-//! The CPU engine's lane groups (every width this processor runs) compute, run for run, the same bits as one run at a
-//! time — whatever runs share a lane group.
+//! The CPU engine's lane groups (every width this processor runs, f32 and f64) compute, run for
+//! run, the same bits as one run at a time of their precision — whatever runs share a lane group.
 
-use hydrogas::engine::cpu::{run_range_scalar, Prepared};
-use hydrogas::engine::lanes::{run_range_lanes, run_range_lanes_with, LaneWidth};
+use hydrogas::engine::cpu::{run_range, run_range_scalar, CpuPrecision, Prepared};
+use hydrogas::engine::lanes::{run_range_lanes, run_range_lanes_with, LaneScalar, LaneWidth};
 use hydrogas::study::plan::Plan;
 use hydrogas::study::Study;
 use std::path::Path;
@@ -19,7 +19,12 @@ fn bundled(name: &str) -> Plan {
 }
 
 fn assert_lanes_equal_scalar(plan: &Plan) {
-    let prepared = Prepared::<f32>::new(plan);
+    assert_lanes_equal_scalar_in::<f32>(plan);
+    assert_lanes_equal_scalar_in::<f64>(plan);
+}
+
+fn assert_lanes_equal_scalar_in<S: LaneScalar + CpuPrecision>(plan: &Plan) {
+    let prepared = Prepared::<S>::new(plan);
     let scalar = run_range_scalar(plan, &prepared, 0..plan.runs());
     let lanes = run_range_lanes(plan, &prepared, 0..plan.runs());
     assert_eq!(scalar, lanes);
@@ -29,8 +34,15 @@ fn assert_lanes_equal_scalar(plan: &Plan) {
     // Every width this processor runs (8 portable, 8 AVX2, 16 AVX-512) gives the same bits.
     for width in LaneWidth::available() {
         let lanes = run_range_lanes_with(plan, &prepared, 0..plan.runs(), width);
-        assert_eq!(scalar, lanes, "{width:?}");
+        assert_eq!(scalar, lanes, "{width:?} {}", S::NAME);
     }
+    // The engine's own way through a range of runs is the lanes, for both precisions.
+    assert_eq!(
+        scalar,
+        run_range(plan, &prepared, 0..plan.runs()),
+        "{}",
+        S::NAME
+    );
 }
 
 #[test]

@@ -405,3 +405,55 @@ mod layout {
         }
     }
 }
+
+#[test]
+fn station_loops_are_written_out_with_constant_indices() {
+    use hydrogas::engine::shaders::{in_plane_shader, unroll_station_loops};
+    use hydrogas::model::in_plane::InPlane;
+    use hydrogas::study::spec::MAX_STATIONS;
+    let src = "fn f(p: P) {\n    for (var i = 0u; i < p.stations; i = i + 1u) {\n        a[i] = b[i] + pi;\n    }\n    for (var j = 0u; j < MAX_STATIONS; j = j + 1u) { c[j] = 0.0; }\n    for (var k = 0u; k < 4u; k = k + 1u) { d[k] = 1.0; }\n}\n";
+    let out = unroll_station_loops(src);
+    for s in 0..MAX_STATIONS {
+        // Each station guarded by the design's count (or not, for MAX_STATIONS), and only the
+        // loop variable replaced (`pi` keeps its name).
+        assert!(
+            out.contains(&format!(
+                "if ({s}u < p.stations) {{\n        a[{s}u] = b[{s}u] + pi;\n    }}"
+            )),
+            "{out}"
+        );
+        assert!(out.contains(&format!("{{ c[{s}u] = 0.0; }}")), "{out}");
+    }
+    // Other loops stay loops.
+    assert!(
+        out.contains("for (var k = 0u; k < 4u; k = k + 1u) { d[k] = 1.0; }"),
+        "{out}"
+    );
+    assert!(
+        !out.contains("i < p.stations") && !out.contains("j < MAX_STATIONS"),
+        "{out}"
+    );
+    // The composed in-plane shader has no station loop left, and validates.
+    let shader = in_plane_shader();
+    assert!(!shader.contains("< p.stations; i = i + 1u)"));
+    assert!(!shader.contains("< MAX_STATIONS; i = i + 1u)"));
+    let module = validate(&shader).unwrap_or_else(|e| panic!("{e}"));
+    // The sizes the drivers compile, as written and unrolled (printed with --nocapture).
+    let written = hydrogas::engine::shaders::shader_as_written::<InPlane>();
+    let written_module = validate(&written).unwrap_or_else(|e| panic!("{e}"));
+    println!(
+        "in-plane shader: {} SPIR-V words, {} WGSL bytes (as written: {}, {})",
+        spirv(&module, false).len(),
+        shader.len(),
+        spirv(&written_module, false).len(),
+        written.len()
+    );
+}
+
+#[test]
+#[should_panic(expected = "may not break, continue or return")]
+fn a_station_loop_that_breaks_is_refused() {
+    hydrogas::engine::shaders::unroll_station_loops(
+        "for (var i = 0u; i < p.stations; i = i + 1u) { if (x[i] > 0.0) { break; } }",
+    );
+}

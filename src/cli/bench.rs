@@ -3,12 +3,10 @@
 
 use super::common::{print_json, thread_pool};
 use hydrogas::bench::bench_plan;
-use hydrogas::engine::cpu::CpuPrecision;
-use hydrogas::engine::cpu::{run_range, Prepared};
+use hydrogas::engine::cpu::Prepared;
 use hydrogas::engine::gpu::{adapters, GpuEngine};
 use hydrogas::engine::lanes::{run_range_lanes_with, LaneWidth};
 use hydrogas::error::{Error, Result};
-use hydrogas::study::plan::Plan;
 use hydrogas::study::spec::ModelKind;
 use std::time::Instant;
 
@@ -39,10 +37,6 @@ fn steps_of(results: &[hydrogas::model::vehicle::RunResult]) -> u64 {
     results.iter().map(|r| r.steps as u64).sum()
 }
 
-fn cpu_steps<R: CpuPrecision>(plan: &Plan, prepared: &Prepared<R>) -> Result<u64> {
-    Ok(steps_of(&run_range(plan, prepared, 0..plan.runs())))
-}
-
 /// What to time, and how.
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -64,7 +58,8 @@ pub struct Args {
     /// Vehicle models to time, comma-separated.
     #[arg(long, value_delimiter = ',', default_values = ["quarter-car", "in-plane"])]
     models: Vec<ModelKind>,
-    /// The CPU engine's f32 lane groups (default: eight AVX2 lanes where the processor has AVX2).
+    /// The CPU engine's lane groups (default: AVX2 where the processor has it: eight f32 or
+    /// four f64 lanes).
     #[arg(long)]
     lane_width: Option<LaneWidth>,
     /// Print every measurement and ratio as one JSON object once all are measured.
@@ -100,7 +95,7 @@ struct Ratio {
 struct Report {
     workload: String,
     cpu_threads: usize,
-    lane_width: &'static str,
+    lane_width: String,
     steps_per_run: u32,
     measurements: Vec<Measured>,
     ratios: Vec<Ratio>,
@@ -125,10 +120,10 @@ pub fn bench(a: &Args) -> Result<()> {
             file: "--lane-width".into(),
             message: format!(
                 "{} is not available here; this processor runs {}",
-                width.as_str(),
+                width.describe(),
                 LaneWidth::available()
                     .iter()
-                    .map(|w| w.as_str())
+                    .map(|w| w.describe())
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
@@ -154,7 +149,7 @@ pub fn bench(a: &Args) -> Result<()> {
             }
         ),
         cpu_threads: pool.current_num_threads(),
-        lane_width: width.as_str(),
+        lane_width: width.describe(),
         steps_per_run: steps,
         measurements: Vec::new(),
         ratios: Vec::new(),
@@ -163,7 +158,7 @@ pub fn bench(a: &Args) -> Result<()> {
     let text = !a.json;
     if text {
         say!(
-            "workload: {}; cpu engine on {} threads, f32 in {}; fastest of 3 below 5e7 run-steps",
+            "workload: {}; cpu engine on {} threads, {}; fastest of 3 below 5e7 run-steps",
             report.workload,
             report.cpu_threads,
             report.lane_width
@@ -249,7 +244,16 @@ fn bench_model(
                 ),
                 (
                     "cpu f64".to_string(),
-                    pool.install(|| timed(planned, || cpu_steps(&plan, &p64)))?,
+                    pool.install(|| {
+                        timed(planned, || {
+                            Ok(steps_of(&run_range_lanes_with(
+                                &plan,
+                                &p64,
+                                0..plan.runs(),
+                                width,
+                            )))
+                        })
+                    })?,
                 ),
             ];
             for g in gpus {

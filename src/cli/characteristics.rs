@@ -7,7 +7,7 @@ use arrow::record_batch::RecordBatch;
 use hydrogas::error::{Error, Result};
 use hydrogas::model::characteristics::{linearise, relief_crack_travel_m, rig_test};
 use hydrogas::model::hsu::{
-    damper_conductance, damper_pressure_drop_pa, kinematics, spring_force_n, HsuParams,
+    damper_conductance, damper_pressure_drop_pa, kinematics, prepared_spring_force_n, HsuParams,
 };
 use hydrogas::output::file::ResultFile;
 use hydrogas::output::target::Outputs;
@@ -87,7 +87,7 @@ pub fn characteristics(a: &Args) -> Result<()> {
     for i in 0..=N {
         let d = hsu.travel_max_m * i as f64 / N as f64;
         let kin = kinematics(&hsu, d);
-        let (f, p) = spring_force_n(&hsu, d, &kin);
+        let (f, p) = prepared_spring_force_n(&hsu, d, &kin);
         c.push(
             "force_deflection",
             "static".into(),

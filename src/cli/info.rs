@@ -23,9 +23,10 @@ struct Info {
     /// The pipeline cache's directory, None when off.
     gpu_pipeline_cache: Option<std::path::PathBuf>,
     cpu_threads: usize,
-    /// f32 runs per lane group of the CPU engine.
+    /// f32 and f64 runs per lane group of the CPU engine.
     cpu_lanes: usize,
-    cpu_lane_width: &'static str,
+    cpu_lanes_f64: usize,
+    cpu_lane_width: String,
 }
 
 pub fn info(a: &Args) -> Result<()> {
@@ -36,8 +37,9 @@ pub fn info(a: &Args) -> Result<()> {
         gpu_adapters,
         gpu_pipeline_cache: pipeline_cache_dir(),
         cpu_threads: pool.current_num_threads(),
-        cpu_lanes: width.lanes(),
-        cpu_lane_width: width.as_str(),
+        cpu_lanes: width.lanes::<f32>(),
+        cpu_lanes_f64: width.lanes::<f64>(),
+        cpu_lane_width: width.describe(),
     };
     if a.json {
         return print_json(&info);
@@ -71,9 +73,10 @@ pub fn info(a: &Args) -> Result<()> {
         ),
     }
     say!(
-        "cpu engine: {} threads (rayon); f32 runs {} per lane group, {}",
+        "cpu engine: {} threads (rayon); f32 runs {} per lane group, f64 runs {}, {}",
         info.cpu_threads,
         info.cpu_lanes,
+        info.cpu_lanes_f64,
         match width {
             LaneWidth::Avx512 => "compiled for AVX-512 (one 512-bit register per group)",
             LaneWidth::Avx2 => "compiled for AVX2 (one 256-bit register per group)",

@@ -124,8 +124,8 @@ pub fn command() -> clap::Command {
     );
     let long = format!(
         "{version}\nSIMD: this processor runs {} (the CPU engine uses {})\nwgpu {}",
-        widest.as_str(),
-        default.as_str(),
+        widest.describe(),
+        default.describe(),
         env!("HYDROGAS_WGPU_VERSION")
     );
     Cli::command().version(version).long_version(long)

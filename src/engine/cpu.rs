@@ -180,7 +180,7 @@ impl CpuPrecision for f32 {
     }
 }
 
-/// f64, the reference: one run at a time.
+/// f64, the reference: in lane groups too, bitwise equal to one run at a time.
 impl CpuPrecision for f64 {
     fn run_range_until(
         plan: &Plan,
@@ -188,7 +188,7 @@ impl CpuPrecision for f64 {
         runs: Range<u64>,
         stop: Stop,
     ) -> Option<Vec<RunResult>> {
-        run_range_scalar_until(plan, prepared, runs, stop)
+        super::lanes::run_range_lanes_until(plan, prepared, runs, stop)
     }
 }
 

@@ -3,7 +3,7 @@
 //! the dt stability bound, and the curves of the paper's Figs. 3, 5 and 6.
 
 use crate::model::hsu::{
-    damper_force_n, kinematics, spring_force_n, static_travel_m, unit_force, HsuParams,
+    damper_force_n, kinematics, prepared_spring_force_n, static_travel_m, unit_force, HsuParams,
     NoEquilibrium,
 };
 use crate::study::spec::{Model, G_MPS2};
@@ -66,7 +66,7 @@ pub fn linearise(m: &Model) -> Result<Linearised, NoEquilibrium> {
     let kt = m.vehicle.contact_stiffness_n_per_m;
     let load_n = ms * G_MPS2;
     let d0 = static_travel_m(&hsu, load_n)?;
-    let force = |d: f64| spring_force_n(&hsu, d, &kinematics(&hsu, d)).0;
+    let force = |d: f64| prepared_spring_force_n(&hsu, d, &kinematics(&hsu, d)).0;
     let h = 1e-6;
     let k = (force(d0 + h) - force(d0 - h)) / (2.0 * h);
     // Eigenfrequencies of M⁻¹K with K = [[k, −k], [−k, k + k_t]].
@@ -100,7 +100,10 @@ pub fn linearise(m: &Model) -> Result<Linearised, NoEquilibrium> {
         travel_max_m: hsu.travel_max_m,
         static_travel_m: d0,
         static_travel_fraction: d0 / hsu.travel_max_m,
-        static_gas_pressure_pa: crate::model::hsu::gas_pressure_pa(&hsu, kin0.piston_compression_m),
+        static_gas_pressure_pa: crate::model::hsu::prepared_gas_pressure_pa(
+            &hsu,
+            kin0.piston_compression_m,
+        ),
         static_motion_ratio: kin0.motion_ratio,
         wheel_rate_n_per_m: k,
         body_frequency_hz: w_lo / (2.0 * std::f64::consts::PI),

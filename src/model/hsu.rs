@@ -189,16 +189,55 @@ pub fn kinematics<R: Real>(p: &HsuParams<R>, travel_m: R) -> Kinematics<R> {
 /// Polytropic gas pressure p = p_0 (V_0 / V)^n with V = V_0 − A_p x_p, Pa.
 #[inline(always)]
 pub fn gas_pressure_pa<R: Real>(p: &HsuParams<R>, piston_compression_m: R) -> R {
+    gas_pressure_with(p, piston_compression_m, R::model_pow)
+}
+
+/// [`gas_pressure_pa`] with x^n computed by `pow`.
+#[inline(always)]
+fn gas_pressure_with<R: Real>(
+    p: &HsuParams<R>,
+    piston_compression_m: R,
+    pow: impl Fn(R, R) -> R,
+) -> R {
     let volume_m3 = p.gas_volume_m3 - p.piston_area_m2 * piston_compression_m;
-    p.precharge_pa * (p.gas_volume_m3 / volume_m3).model_pow(p.polytropic_index)
+    p.precharge_pa * pow(p.gas_volume_m3 / volume_m3, p.polytropic_index)
 }
 
 /// Spring force at the wheel: (p − p_atm) A_p R for the gas unit (virtual work), or k δ for the
 /// linear test spring (free at full rebound). Returns (force N, gas pressure Pa).
 #[inline(always)]
 pub fn spring_force_n<R: Real>(p: &HsuParams<R>, travel_m: R, kin: &Kinematics<R>) -> (R, R) {
+    spring_force_with(p, travel_m, kin, R::model_pow)
+}
+
+/// [`spring_force_n`] in f64 with libm's pow (correctly rounded to within an ulp): the
+/// arithmetic of a design's preparation — its static equilibrium, linearisation and modes — which
+/// every run starts from whatever its own precision, so that a prepared design does not depend
+/// on the runs' arithmetic.
+pub fn prepared_spring_force_n(
+    p: &HsuParams<f64>,
+    travel_m: f64,
+    kin: &Kinematics<f64>,
+) -> (f64, f64) {
+    spring_force_with(p, travel_m, kin, f64::powf)
+}
+
+/// The static gas pressure at a piston compression, in the preparation's arithmetic
+/// ([`prepared_spring_force_n`]), Pa.
+pub fn prepared_gas_pressure_pa(p: &HsuParams<f64>, piston_compression_m: f64) -> f64 {
+    gas_pressure_with(p, piston_compression_m, f64::powf)
+}
+
+/// [`spring_force_n`] with x^n computed by `pow`.
+#[inline(always)]
+fn spring_force_with<R: Real>(
+    p: &HsuParams<R>,
+    travel_m: R,
+    kin: &Kinematics<R>,
+    pow: impl Fn(R, R) -> R,
+) -> (R, R) {
     if p.spring_is_gas != 0 {
-        let pressure_pa = gas_pressure_pa(p, kin.piston_compression_m);
+        let pressure_pa = gas_pressure_with(p, kin.piston_compression_m, pow);
         (
             (pressure_pa - p.ambient_pressure_pa) * p.piston_area_m2 * kin.motion_ratio,
             pressure_pa,
@@ -436,9 +475,10 @@ pub fn validate_geometry(s: &Suspension) -> Result<(), crate::study::spec::Range
 pub struct NoEquilibrium(pub String);
 
 /// Static travel δ_s where the spring carries `load_n`, by safeguarded Newton on [0, δ_max]
-/// (f64). The spring force must rise through the load inside the travel.
+/// (f64, the preparation's arithmetic). The spring force must rise through the load inside the
+/// travel.
 pub fn static_travel_m(hsu: &HsuParams<f64>, load_n: f64) -> Result<f64, NoEquilibrium> {
-    let force = |d: f64| spring_force_n(hsu, d, &kinematics(hsu, d)).0;
+    let force = |d: f64| prepared_spring_force_n(hsu, d, &kinematics(hsu, d)).0;
     let (mut lo, mut hi) = (0.0, hsu.travel_max_m);
     let (f_lo, f_hi) = (force(lo) - load_n, force(hi) - load_n);
     if f_lo > 0.0 {

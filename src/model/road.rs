@@ -1,7 +1,7 @@
 //! The road as a model reads it: a stored profile driven over at constant speed, for one run
 //! ([`Road`]) or for a lane group of N runs ([`LaneRoads`]), each lane on its own profile.
 
-use crate::real::{F32xN, Real, Scalar};
+use crate::real::{Element, Lanes, Real, Scalar};
 use crate::terrain::terrain_sample;
 
 /// A stored profile driven over at constant speed from x = 0.
@@ -44,65 +44,65 @@ impl<R: Scalar> RoadInput<R> for Road<'_, R> {
     }
 }
 
-/// N roads, one per lane of [`F32xN`]: the arithmetic of [`terrain_sample`] done for all lanes
-/// at once, with each lane's two samples loaded from its own profile.
+/// N roads, one per lane of a lane group (f32 or f64): the arithmetic of [`terrain_sample`]
+/// done for all lanes at once, with each lane's two samples loaded from its own profile.
 #[derive(Clone, Copy, Debug)]
-pub struct LaneRoads<'a, const N: usize> {
-    pub z_m: [&'a [f32]; N],
-    pub cells_per_m: F32xN<N>,
-    pub speed_mps: F32xN<N>,
-    /// Index of each profile's last sample, as f32.
-    pub last: F32xN<N>,
+pub struct LaneRoads<'a, S, const N: usize> {
+    pub z_m: [&'a [S]; N],
+    pub cells_per_m: Lanes<S, N>,
+    pub speed_mps: Lanes<S, N>,
+    /// Index of each profile's last sample, as a number.
+    pub last: Lanes<S, N>,
     /// Index of each profile's last interval's first sample (the last sample's index − 1).
     pub last_interval: [u32; N],
     /// Each profile's last sample, m: the road beyond the profile's end.
-    pub z_last_m: F32xN<N>,
+    pub z_last_m: Lanes<S, N>,
 }
 
-impl<'a, const N: usize> LaneRoads<'a, N> {
-    pub fn new(roads: [Road<'a, f32>; N]) -> Self {
+impl<'a, S: Element, const N: usize> LaneRoads<'a, S, N> {
+    pub fn new(roads: [Road<'a, S>; N]) -> Self {
         LaneRoads {
             z_m: roads.map(|r| r.z_m),
-            cells_per_m: F32xN(roads.map(|r| r.cells_per_m)),
-            speed_mps: F32xN(roads.map(|r| r.speed_mps)),
-            last: F32xN(roads.map(|r| (r.z_m.len() - 1) as f32)),
+            cells_per_m: Lanes(roads.map(|r| r.cells_per_m)),
+            speed_mps: Lanes(roads.map(|r| r.speed_mps)),
+            last: Lanes(roads.map(|r| S::from_f64((r.z_m.len() - 1) as f64))),
             last_interval: roads.map(|r| profile_index(r.z_m.len() - 2)),
-            z_last_m: F32xN(roads.map(|r| r.z_m[r.z_m.len() - 1])),
+            z_last_m: Lanes(roads.map(|r| r.z_m[r.z_m.len() - 1])),
         }
     }
 }
 
-impl<const N: usize> RoadInput<F32xN<N>> for LaneRoads<'_, N> {
+impl<S: Element, const N: usize> RoadInput<Lanes<S, N>> for LaneRoads<'_, S, N> {
     #[inline(always)]
-    fn terrain(&self, x_m: F32xN<N>) -> (F32xN<N>, F32xN<N>) {
-        let cell = (x_m * self.cells_per_m).max(F32xN::ZERO);
+    fn terrain(&self, x_m: Lanes<S, N>) -> (Lanes<S, N>, Lanes<S, N>) {
+        let cell = (x_m * self.cells_per_m).max(Lanes::ZERO);
         let beyond = cell.ge(self.last);
-        // The interval's index, trunc(cell) capped at the last interval, and that index as f32:
-        // the scalar lookup's `(cell as usize).min(last − 1)` and `i as f32`, computed as i32 so
-        // that the conversions stay vector instructions (cell is capped at `last` first, which
-        // keeps it in i32's range: `[limits] max_terrain_samples` is below 2^31). Only the two loads per
-        // lane are lane by lane.
+        // The interval's index, trunc(cell) capped at the last interval, and that index as a
+        // number: the scalar lookup's `(cell as usize).min(last − 1)` and `i as f32` (or f64),
+        // computed as i32 so that the conversions stay vector instructions (cell is capped at
+        // `last` first, which keeps it in i32's range: `[limits] max_terrain_samples` is below
+        // 2^31). Only the two loads per lane are lane by lane.
         let capped = cell.min(self.last);
         let mut k = [0u32; N];
-        let mut base = F32xN::ZERO;
+        let mut base = Lanes::ZERO;
         for (i, k) in k.iter_mut().enumerate() {
-            *k = (capped.0[i] as i32 as u32).min(self.last_interval[i]);
-            base.0[i] = *k as i32 as f32;
+            *k = (capped.0[i].trunc_i32() as u32).min(self.last_interval[i]);
+            base.0[i] = S::from_i32(*k as i32);
         }
-        let (mut z0, mut z1) = (F32xN::ZERO, F32xN::ZERO);
+        let (mut z0, mut z1) = (Lanes::ZERO, Lanes::ZERO);
         for i in 0..N {
             let z = self.z_m[i];
             let k = k[i] as usize;
             (z0.0[i], z1.0[i]) = (z[k], z[k + 1]);
         }
-        let frac = (cell - base).min(F32xN::ONE);
+        let frac = (cell - base).min(Lanes::ONE);
         let slope = (z1 - z0) * self.cells_per_m;
-        let z = F32xN::select(beyond, self.z_last_m, z0 + frac * (z1 - z0));
-        let slope = F32xN::select(beyond, F32xN::ZERO, slope);
+        let z = Lanes::select(beyond, self.z_last_m, z0 + frac * (z1 - z0));
+        let slope = Lanes::select(beyond, Lanes::ZERO, slope);
         (z, slope)
     }
     #[inline(always)]
-    fn speed_mps(&self) -> F32xN<N> {
+    fn speed_mps(&self) -> Lanes<S, N> {
         self.speed_mps
     }
 }

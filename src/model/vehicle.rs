@@ -8,7 +8,7 @@ use crate::metrics::Metrics;
 use crate::model::characteristics::Linearised;
 use crate::model::hsu::NoEquilibrium;
 use crate::model::road::RoadInput;
-use crate::real::{F32xN, Real, Scalar};
+use crate::real::{F32xN, F64xN, Real, Scalar};
 use crate::study::spec::Model;
 use std::ops::Range;
 
@@ -71,9 +71,9 @@ pub struct Finished {
 }
 
 /// A vehicle model as the engines see it: parameters and run state generic over the number
-/// type (f32, f64, or N f32 lanes), its WGSL twin, and the run's life — prepare, initial,
+/// type (f32, f64, or N lanes of either), its WGSL twin, and the run's life — prepare, initial,
 /// advance, finish. `advance` is one source for every number type: a lane computes the bits
-/// the one-run f32 path computes.
+/// the one-run path of its precision computes.
 pub trait VehicleModel: Send + Sync + 'static {
     /// A short name for labels (GPU pipelines, their cache files).
     const NAME: &'static str;
@@ -128,8 +128,12 @@ pub trait VehicleModel: Send + Sync + 'static {
     /// N designs' f32 parameters as one lane group's, or None when their discrete settings
     /// (u32 members) differ.
     fn gather<const N: usize>(p: [&Self::Params<f32>; N]) -> Option<Self::Params<F32xN<N>>>;
+    /// The same for f64 parameters.
+    fn gather_f64<const N: usize>(p: [&Self::Params<f64>; N]) -> Option<Self::Params<F64xN<N>>>;
     /// The discrete settings lanes must share.
     fn settings(p: &Self::Params<f32>) -> Vec<u32>;
+    /// The same of f64 parameters.
+    fn settings_f64(p: &Self::Params<f64>) -> Vec<u32>;
     /// The f32 instances' bytes, as the GPU shares them.
     fn params_bytes(p: &[Self::Params<f32>]) -> &[u8];
     fn state_bytes(s: &[Self::State<f32>]) -> &[u8];
@@ -183,7 +187,18 @@ macro_rules! vehicle_model_structs {
         ) -> Option<$params<$crate::real::F32xN<N>>> {
             $crate::layout::Gather::<N>::gather(p)
         }
+        #[inline(always)]
+        fn gather_f64<const N: usize>(
+            p: [&$params<f64>; N],
+        ) -> Option<$params<$crate::real::F64xN<N>>> {
+            $crate::layout::Gather::<N>::gather(p)
+        }
         fn settings(p: &$params<f32>) -> Vec<u32> {
+            let mut out = Vec::new();
+            $crate::layout::Gather::<1>::settings(p, &mut out);
+            out
+        }
+        fn settings_f64(p: &$params<f64>) -> Vec<u32> {
             let mut out = Vec::new();
             $crate::layout::Gather::<1>::settings(p, &mut out);
             out

@@ -2,7 +2,7 @@
 //! by Jacobi rotations), and the bounce and pitch frequencies among them.
 
 use super::params::{in_plane_static, UNITS_PER_STATION};
-use crate::model::hsu::{kinematics, spring_force_n, HsuParams, NoEquilibrium};
+use crate::model::hsu::{kinematics, prepared_spring_force_n, HsuParams, NoEquilibrium};
 use crate::study::spec::Model;
 
 /// Natural frequencies (Hz) and mode shapes of the in-plane vehicle linearised at static, from
@@ -12,7 +12,7 @@ use crate::study::spec::Model;
 pub fn in_plane_modes(m: &Model) -> Result<Vec<(f64, Vec<f64>)>, NoEquilibrium> {
     let st = in_plane_static(m)?;
     let hsu = HsuParams::<f64>::new(&m.suspension);
-    let force = |d: f64| spring_force_n(&hsu, d, &kinematics(&hsu, d)).0;
+    let force = |d: f64| prepared_spring_force_n(&hsu, d, &kinematics(&hsu, d)).0;
     let ip = &m.in_plane;
     let n = ip.station_positions_m.len();
     let dof = n + 2;

@@ -3,7 +3,7 @@
 
 use crate::metrics::comfort::ComfortFilters;
 use crate::model::control::{valve_is_state, ControlParams};
-use crate::model::hsu::{kinematics, spring_force_n, HsuParams, NoEquilibrium};
+use crate::model::hsu::{kinematics, prepared_spring_force_n, HsuParams, NoEquilibrium};
 use crate::real::Real;
 use crate::study::spec::{Model, G_MPS2, MAX_STATIONS};
 
@@ -68,7 +68,8 @@ pub fn in_plane_static(m: &Model) -> Result<InPlaneStatic, NoEquilibrium> {
     let kt = UNITS_PER_STATION * m.vehicle.contact_stiffness_n_per_m;
     let mu = UNITS_PER_STATION * m.vehicle.unsprung_mass_kg;
     let weight = ip.hull_mass_kg * G_MPS2;
-    let force = |d: f64| UNITS_PER_STATION * spring_force_n(&hsu, d, &kinematics(&hsu, d)).0;
+    let force =
+        |d: f64| UNITS_PER_STATION * prepared_spring_force_n(&hsu, d, &kinematics(&hsu, d)).0;
     // Start from the even share (δ from the quarter-car solve with a station's load per unit).
     let share = weight / n as f64 / UNITS_PER_STATION;
     let d0 = crate::model::hsu::static_travel_m(&hsu, share)?;
