@@ -424,11 +424,13 @@ fn station_loops_are_written_out_with_constant_indices() {
         );
         assert!(out.contains(&format!("{{ c[{s}u] = 0.0; }}")), "{out}");
     }
-    // Other loops stay loops.
-    assert!(
-        out.contains("for (var k = 0u; k < 4u; k = k + 1u) { d[k] = 1.0; }"),
-        "{out}"
-    );
+    // Loops to a literal bound up to MAX_STATIONS are written out too; longer ones stay.
+    for s in 0..4 {
+        assert!(out.contains(&format!("{{ d[{s}u] = 1.0; }}")), "{out}");
+    }
+    assert!(!out.contains("{ d[4u] = 1.0; }"), "{out}");
+    let long = "for (var k = 0u; k < 20u; k = k + 1u) { d[k] = 1.0; }";
+    assert_eq!(unroll_station_loops(long), long);
     assert!(
         !out.contains("i < p.stations") && !out.contains("j < MAX_STATIONS"),
         "{out}"

@@ -62,7 +62,8 @@ pub fn shader_as_written<M: VehicleModel>() -> String {
 /// `for (var i = 0u; i < MAX_STATIONS; i = i + 1u) { body }` becomes MAX_STATIONS blocks
 /// `{ body }` with `i` replaced by `0u`, `1u`, …, and one to `p.stations` becomes the blocks
 /// `if (ku < p.stations) { body }` (the same iterations: a design has at most MAX_STATIONS
-/// stations). Indices into the per-station arrays are then constants, which GPU compilers keep
+/// stations); so do loops to a literal bound of at most MAX_STATIONS (the comfort filters'
+/// sections, a band's three), while longer ones (the twenty bands) stay loops. Indices into the per-station arrays are then constants, which GPU compilers keep
 /// in registers, where an index known only at run time puts the array in per-thread memory
 /// (lavapipe's scratch). The loops stay loops in the sources, which read as their Rust twins.
 pub fn unroll_station_loops(src: &str) -> String {
@@ -72,9 +73,9 @@ pub fn unroll_station_loops(src: &str) -> String {
         out.push_str(&rest[..at]);
         let tail = &rest[at..];
         match station_loop(tail) {
-            Some((ident, guarded, body, len)) => {
+            Some((ident, count, guarded, body, len)) => {
                 let body = unroll_station_loops(body);
-                for k in 0..MAX_STATIONS {
+                for k in 0..count {
                     let copy = replace_word(&body, ident, &format!("{k}u"));
                     if guarded {
                         out.push_str(&format!("if ({k}u < p.stations) {{{copy}}}\n"));
@@ -94,19 +95,23 @@ pub fn unroll_station_loops(src: &str) -> String {
     out
 }
 
-/// A station loop at the start of `src`: (its variable, whether bounded by `p.stations`, its
-/// body between the braces, the length of the whole loop), or None for any other loop.
-fn station_loop(src: &str) -> Option<(&str, bool, &str, usize)> {
+/// A loop to unroll at the start of `src`: (its variable, its iterations, whether bounded by
+/// `p.stations`, its body between the braces, the length of the whole loop), or None for any
+/// other loop.
+fn station_loop(src: &str) -> Option<(&str, usize, bool, &str, usize)> {
     let head = src.strip_prefix("for (var ")?;
     let ident_len = head.find(|c: char| !(c.is_alphanumeric() || c == '_'))?;
     let ident = &head[..ident_len];
     let after = head[ident_len..].strip_prefix(" = 0u; ")?;
     let after = after.strip_prefix(ident)?.strip_prefix(" < ")?;
     let (bound, after) = after.split_once("; ")?;
-    let guarded = match bound {
-        "MAX_STATIONS" => false,
-        "p.stations" => true,
-        _ => return None,
+    let (count, guarded) = match bound {
+        "MAX_STATIONS" => (MAX_STATIONS, false),
+        "p.stations" => (MAX_STATIONS, true),
+        literal => match literal.strip_suffix('u').map(str::parse::<usize>) {
+            Some(Ok(n)) if n <= MAX_STATIONS => (n, false),
+            _ => return None,
+        },
     };
     let step = format!("{ident} = {ident} + 1u) {{");
     let after = after.strip_prefix(step.as_str())?;
@@ -125,7 +130,7 @@ fn station_loop(src: &str) -> Option<(&str, bool, &str, usize)> {
                             .any(|w| contains_word(body, w)),
                         "a station loop to unroll may not break, continue or return:\n{body}"
                     );
-                    return Some((ident, guarded, body, body_start + i + 1));
+                    return Some((ident, count, guarded, body, body_start + i + 1));
                 }
             }
             _ => {}
