@@ -79,7 +79,8 @@ pub fn info(a: &Args) -> Result<()> {
         info.cpu_lanes_f64,
         match width {
             LaneWidth::Avx512 => "compiled for AVX-512 (one 512-bit register per value)",
-            LaneWidth::Avx2 => "compiled for AVX2 (one 256-bit register per f32 value, two per f64)",
+            LaneWidth::Avx2 =>
+                "compiled for AVX2 (one 256-bit register per f32 value, two per f64)",
             LaneWidth::Portable => "without AVX2 (the compiler's baseline vectors)",
         }
     );
